@@ -1,0 +1,22 @@
+# A small disc (about 140 particles) that runs to its peak in a few seconds: for tests.
+name: small
+specimen:
+  diameter_mm: 30
+  thickness_mm: 15
+  radius_min_mm: 0.75
+  radius_max_mm: 1.5
+  porosity: 0.16
+  density_kg_m3: 2400
+  seed: 1
+loading:
+  platen_speed_m_s: 0.2
+  drop_fraction: 0.2
+  max_displacement_mm: 1.0
+numerics:
+  timestep_factor: 0.2
+initial:
+  E_c: 9.0
+  kn_ks: 1.0
+  mu: 1.0
+  sigma_c: 30.0
+  tau_c: 45.0

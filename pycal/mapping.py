@@ -1,0 +1,176 @@
+"""Few-particle decks that prove the microparameter mapping before a calibration leans on it.
+
+Each check renders `templates/in.mapping.j2` with the same interaction block as the Brazilian
+deck, runs it through LAMMPS in a worker, and returns what it measured beside the analytic
+value of DESIGN.md's mapping:
+- pull:  a bonded pair pulled apart breaks at F_rc = sigma_c A (A = 2 Rb t), slope k_r = E_c A / L;
+- shear: a bonded pair sheared (disc 2 on a circle round disc 1, no stretch, no rotation)
+         breaks at F_sc = tau_c A;
+- press: an unbonded pair pressed together has k_n = E_c t;
+- strip: a bonded triangular-lattice strip with the bond shear stiffness off has
+         E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .render import _number_table, environment
+from .run import execute
+from .specimen import Packing, bond_types
+from .study import Microparameters, Numerics
+
+THICKNESS_M = 0.05
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    measured: float
+    expected: float
+    unit: str
+
+    @property
+    def error(self) -> float:
+        return abs(self.measured - self.expected) / abs(self.expected)
+
+
+def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
+         numerics: Numerics, **extra) -> np.ndarray:
+    type_of, types = bond_types(packing, numerics.bond_types)
+    ctx = {"pycal_version": __version__, "scenario": scenario, "deck_name": "in.mapping",
+           "data_file": "pair.data", "particles": packing.particles,
+           "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+           "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
+           "skin_m": 0.3 * float(packing.r_m.min()), "specimen_hash": scenario,
+           "box_lo_m": -0.2, "box_hi_m": 0.2, "box_z_m": float(packing.r_m.max()),
+           "density_kg_m3": 2400.0, **micro.as_dict(), **asdict(numerics), **extra}
+    ctx["atom_lines"] = _number_table(
+        (k + 1, 1, 1, 2 * float(packing.r_m[k]), 1.0, float(packing.x_m[k, 0]),
+         float(packing.x_m[k, 1]), 0.0) for k in range(packing.particles))
+    ctx["bond_lines"] = _number_table(
+        (k + 1, int(type_of[k]), int(i) + 1, int(j) + 1)
+        for k, (i, j) in enumerate(packing.bonds)) if len(packing.bonds) else ""
+    env = environment()
+    folder.mkdir(parents=True, exist_ok=True)
+    data = env.get_template("specimen.data.j2").render(ctx)
+    if not len(packing.bonds):   # LAMMPS wants no Bonds section when there are none
+        data = data.split("\nBonds\n")[0] + "\n"
+    (folder / "pair.data").write_text(data)
+    (folder / "in.mapping").write_text(env.get_template("in.mapping.j2").render(ctx))
+    outcome, message = execute(folder, 600.0, deck="in.mapping")
+    if outcome != "done":
+        raise RuntimeError(f"mapping check {scenario} failed: {message}")
+    return np.loadtxt(folder / "probe.txt", comments="#", ndmin=2)
+
+
+def _pair(r1: float, r2: float, gap: float, bonded: bool) -> Packing:
+    """Discs 1 and 2 on the x axis; an unbonded pair gets a bonded pair far away (discs 3, 4,
+    never integrated), since bond_style bpm/rotational refuses a system with no bonds."""
+    x = np.array([[0.0, 0.0], [r1 + r2 + gap, 0.0]])
+    r = np.array([r1, r2])
+    bonds = np.array([[0, 1]])
+    if not bonded:
+        x = np.vstack([x, [[0.0, 0.1], [r1 + r2, 0.1]]])
+        r = np.r_[r, r1, r2]
+        bonds = np.array([[2, 3]])
+    return Packing(x_m=x, r_m=r, bonds=bonds, disc_radius_m=0.1,
+                   thickness_m=THICKNESS_M, porosity_target=0.0, removed_floaters=0)
+
+
+def _dt(micro: Microparameters, packing: Packing) -> float:
+    m = 2400.0 * THICKNESS_M * math.pi * packing.r_m.min() ** 2
+    return 0.1 * math.sqrt(m / (micro.E_c * 1e9 * THICKNESS_M))
+
+
+NUMERICS = replace(Numerics(), bond_damping=0.0, contact_restitution=1.0, output_every=1)
+
+
+def pull_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> list[Check]:
+    packing = _pair(r1, r2, 0.0, True)
+    area = 2 * min(r1, r2) * THICKNESS_M
+    length = r1 + r2
+    f_rc = micro.sigma_c * 1e6 * area
+    k_r = micro.E_c * 1e9 * area / length
+    dt = _dt(micro, packing)
+    stretch_at_break = f_rc / k_r
+    speed = stretch_at_break / (2000 * dt)          # ~2000 steps to break: 0.05 % per step
+    probe = _run(folder, "pull", packing, micro, NUMERICS, timestep_s=dt, vx_m_s=speed,
+                 steps=3000)
+    force = probe[:, 2]                             # the bond pulls disc 1 toward +x
+    intact = probe[:, 4] > 0
+    stretch = probe[:, 1] - length
+    sel = intact & (force > 0.1 * f_rc) & (force < 0.9 * f_rc)
+    slope = np.polyfit(stretch[sel], force[sel], 1)[0]
+    peak = float(force[intact].max()) if probe[-1, 4] == 0 else math.nan   # it must break
+    return [Check("pull: peak bond force = F_rc", peak, f_rc, "N"),
+            Check("pull: stiffness = k_r", float(slope), k_r, "N/m")]
+
+
+def shear_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> list[Check]:
+    packing = _pair(r1, r2, 0.0, True)
+    area = 2 * min(r1, r2) * THICKNESS_M
+    length = r1 + r2
+    f_sc = micro.tau_c * 1e6 * area
+    k_s = micro.E_c * 1e9 * area / length / micro.kn_ks
+    dt = _dt(micro, packing)
+    omega = (f_sc / k_s / length) / (2000 * dt)     # ~2000 steps to break
+    probe = _run(folder, "shear", packing, micro, NUMERICS, timestep_s=dt, omega_rad_s=omega,
+                 length_m=length, steps=3000)
+    force = np.hypot(probe[:, 2], probe[:, 3])
+    intact = probe[:, 4] > 0
+    peak = float(force[intact].max()) if probe[-1, 4] == 0 else math.nan   # it must break
+    return [Check("shear: peak bond force = F_sc", peak, f_sc, "N")]
+
+
+def press_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3) -> list[Check]:
+    packing = _pair(r1, r2, 1e-6, False)
+    dt = _dt(micro, packing)
+    speed = -1e-5 / (2000 * dt)                     # 10 um of overlap in ~2000 steps
+    probe = _run(folder, "press", packing, micro, NUMERICS, timestep_s=dt, vx_m_s=speed,
+                 steps=2100)
+    overlap = r1 + r2 - probe[:, 1]
+    force = -probe[:, 2]                            # disc 1 is pushed toward -x
+    sel = overlap > 1e-6
+    slope = np.polyfit(overlap[sel], force[sel], 1)[0]
+    return [Check("press: contact stiffness = k_n = E_c t", float(slope),
+                  micro.E_c * 1e9 * THICKNESS_M, "N/m")]
+
+
+def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,
+                  radius=1.0e-3, strain=2e-4) -> list[Check]:
+    """Triangular lattice of equal discs, bond shear stiffness off (kn_ks = 1e6)."""
+    micro = replace(micro, kn_ks=1e6, sigma_c=1e6, tau_c=1e6)   # central springs, no breaking
+    pts = []
+    for j in range(rows):
+        for i in range(columns):
+            pts.append(((2 * i + (j % 2)) * radius, j * math.sqrt(3) * radius))
+    x = np.array(pts)
+    n = len(x)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    ii, jj = np.nonzero(np.triu(np.abs(d - 2 * radius) < 1e-9 * radius, 1))
+    packing = Packing(x_m=x, r_m=np.full(n, radius), bonds=np.c_[ii, jj], disc_radius_m=0.1,
+                      thickness_m=THICKNESS_M, porosity_target=0.0, removed_floaters=0)
+    dt = _dt(micro, packing)
+    height = (rows - 1) * math.sqrt(3) * radius
+    steps = 20000
+    probe = _run(folder, "strip", packing, micro, replace(NUMERICS, output_every=100),
+                 timestep_s=dt, speed_m_s=strain * height / (steps * dt),
+                 row_bottom_m=0.5 * radius, row_top_m=height - 0.5 * radius,
+                 row_mid_lo_m=(rows // 2) * math.sqrt(3) * radius - 0.5 * radius,
+                 row_mid_hi_m=(rows // 2) * math.sqrt(3) * radius + 0.5 * radius,
+                 pin_id=1, steps=steps, hold_steps=10000)
+    h0, w0 = probe[0, 1], probe[0, 2]
+    eps_y = probe[-1, 1] / h0 - 1
+    eps_x = probe[-1, 2] / w0 - 1
+    width = columns * 2 * radius                    # each row holds `columns` discs of 2R
+    stress = probe[-1, 3] / (width * THICKNESS_M)
+    e_c = micro.E_c * 1e9
+    return [Check("strip: Young's modulus = 2 E_c / sqrt(3)", stress / eps_y / 1e9,
+                  2 * e_c / math.sqrt(3) / 1e9, "GPa"),
+            Check("strip: Poisson's ratio = 1/3", -eps_x / eps_y, 1 / 3, "-")]

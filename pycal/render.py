@@ -1,0 +1,110 @@
+"""Render LAMMPS decks from the Jinja2 templates in `templates/`.
+
+Only numbers formatted here reach a deck: the sandboxed environment is strict (a missing value
+is an error, not an empty string), and its `finalize` refuses any value that is not a number
+formatted by `num` or a name from the safe character set. Rendering is deterministic.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import asdict
+from pathlib import Path
+
+import jinja2
+from jinja2.sandbox import SandboxedEnvironment
+
+from . import __version__
+from .specimen import Packing, bond_types, specimen_hash
+from .study import Study
+
+TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+DECK_NAME = "in.brazilian"
+DATA_NAME = "specimen.data"
+SAFE_TEXT = re.compile(r"^[A-Za-z0-9_.-]*$")
+SNAPSHOTS_PER_OUTPUT = 10     # bond-state snapshots (crack classification) every 10 samples
+
+
+class Number(str):
+    """A number already formatted for a deck."""
+
+
+def num(value) -> Number:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"deck values must be numbers, got {type(value).__name__}: {value!r}")
+    if isinstance(value, int):
+        return Number(str(value))
+    if not math.isfinite(value):
+        raise ValueError(f"deck values must be finite, got {value}")
+    return Number(format(value, ".12g"))
+
+
+def _finalize(value):
+    if isinstance(value, Number):
+        return value
+    if isinstance(value, str) and SAFE_TEXT.match(value):
+        return value
+    raise TypeError(f"refusing to write {value!r} into a deck: only formatted numbers and "
+                    "safe names may appear")
+
+
+def environment(folder: Path = TEMPLATES) -> SandboxedEnvironment:
+    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(folder)),
+                               undefined=jinja2.StrictUndefined, autoescape=False,
+                               keep_trailing_newline=True, finalize=_finalize)
+    env.filters["num"] = num
+    return env
+
+
+def template_hash(folder: Path = TEMPLATES) -> str:
+    h = hashlib.sha256()
+    for path in sorted(folder.glob("*.j2")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _number_table(rows) -> Number:
+    """Rows of numbers (data-file sections), each formatted by `num`."""
+    return Number("\n".join(" ".join(num(v) for v in row) for row in rows))
+
+
+def deck_context(study: Study, packing: Packing) -> dict:
+    """Everything the Brazilian deck and its data file need, as numbers."""
+    type_of, types = bond_types(packing, study.numerics.bond_types)
+    disc_r = packing.disc_radius_m
+    r_max = float(packing.r_m.max())
+    reach = max(0.15 * 2 * disc_r, study.loading.max_displacement_mm * 1e-3 + 4 * r_max)
+    ctx = {
+        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
+        "data_file": DATA_NAME, "particles": packing.particles, "bonds": int(len(packing.bonds)),
+        "bond_coeffs": [asdict(t) for t in types], "thickness_m": packing.thickness_m,
+        "radius_min_m": float(packing.r_m.min()), "platen_top_m": packing.platen_top_m,
+        "platen_bottom_m": packing.platen_bottom_m,
+        "near_top_m": packing.platen_top_m - reach, "near_bot_m": packing.platen_bottom_m + reach,
+        "skin_m": 0.3 * float(packing.r_m.min()),
+        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
+        "specimen_hash": specimen_hash(study.specimen),
+        "box_lo_m": -1.6 * disc_r, "box_hi_m": 1.6 * disc_r, "box_z_m": r_max,
+        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
+        "density_kg_m3": study.specimen.density_kg_m3,
+    }
+    ctx["atom_lines"] = _number_table(
+        (k + 1, 1, 1, 2 * float(packing.r_m[k]), 1.0, float(packing.x_m[k, 0]),
+         float(packing.x_m[k, 1]), 0.0) for k in range(packing.particles))
+    ctx["bond_lines"] = _number_table(
+        (k + 1, int(type_of[k]), int(i) + 1, int(j) + 1)
+        for k, (i, j) in enumerate(packing.bonds))
+    return ctx
+
+
+def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
+    """Write `in.brazilian` and `specimen.data` into `folder`; return the context used."""
+    ctx = deck_context(study, packing)
+    env = environment()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / DECK_NAME).write_text(env.get_template("in.brazilian.j2").render(ctx))
+    (folder / DATA_NAME).write_text(env.get_template("specimen.data.j2").render(ctx))
+    return ctx

@@ -1,0 +1,328 @@
+"""One Brazilian test: render the deck, run it in a worker process, read off the peak.
+
+LAMMPS runs through its Python module in a separate process, so a LAMMPS error, a crash or a
+kill cannot take the driver down. The run folder holds the deck, its data file, the log, the
+curve (curve.csv), the broken bonds with their mode (cracks.csv) and result.json.
+
+Status: `ok` (peak, then the load fell by the study's drop fraction), `no_peak` (reached the
+displacement limit first), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
+(a LAMMPS error or a dead worker), `timeout` (past the study's wall-clock limit). Killed and
+timed-out runs are not stored as finished, so a re-run computes them again.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import re
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from .lammps_env import lammps_info
+from .render import DECK_NAME, render_deck, template_hash
+from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
+from .store import Store, state_hash
+from .study import Study, StudyError
+
+# A run is quasi-static when the platens carry the same load and little of the work done
+# is kinetic: thresholds at the peak, see README "Numerics".
+IMBALANCE_LIMIT = 0.05
+KINETIC_RATIO_LIMIT = 0.01
+RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
+STABLE_TIMESTEP_FACTOR = 0.3    # measured limit (README "Numerics"): above it runs blow up
+GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
+UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
+                     "Bond atom missing", "Non-numeric", "nan", "Too many neighbor")
+
+
+def run_state(study: Study) -> dict:
+    """Everything that determines a run's result: the run folder is named by its hash."""
+    numerics = asdict(study.numerics)
+    for key in ("wall_limit_s", "max_particles"):    # limits, not physics
+        numerics.pop(key)
+    return {"specimen": specimen_hash(study.specimen),
+            "density_kg_m3": study.specimen.density_kg_m3,
+            "microparameters": study.initial.as_dict(), "loading": asdict(study.loading),
+            "numerics": numerics, "templates": template_hash(),
+            "lammps": lammps_info()}
+
+
+def run_key(study: Study) -> str:
+    return state_hash(run_state(study))
+
+
+def check_runnable(study: Study) -> None:
+    """Refuse, before anything runs, what cannot end well."""
+    n = estimated_particles(study.specimen)
+    if n > study.numerics.max_particles:
+        raise StudyError(study.path, "specimen.radius_min_mm",
+                         f"about {n} particles exceed numerics.max_particles "
+                         f"{study.numerics.max_particles}: use larger radii or raise the limit")
+    if study.numerics.timestep_factor > STABLE_TIMESTEP_FACTOR:
+        raise StudyError(study.path, "numerics.timestep_factor",
+                         f"{study.numerics.timestep_factor} is above the stability limit "
+                         f"{STABLE_TIMESTEP_FACTOR} of this model (runs blow up)")
+
+
+def _worker(folder: str, deck: str, conn) -> None:
+    os.chdir(folder)
+    from .lammps_env import new_lammps
+    try:
+        lmp = new_lammps(["-screen", "none", "-log", "log.lammps", "-nocite"])
+    except Exception as exc:            # noqa: BLE001 - reported to the parent
+        conn.send(("failed", f"cannot start LAMMPS: {exc}"))
+        return
+    try:
+        lmp.file(deck)
+        conn.send(("done", ""))
+    except Exception as exc:            # noqa: BLE001 - LAMMPS errors arrive as exceptions
+        conn.send(("error", str(exc).strip()))
+    finally:
+        lmp.close()
+
+
+def execute(folder: Path, wall_limit_s: float, deck: str = DECK_NAME) -> tuple[str, str]:
+    """Run `deck` in `folder` in a worker process: (outcome, message), outcome one of done,
+    error (LAMMPS raised), failed, killed, timeout."""
+    ctx = mp.get_context("spawn")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_worker, args=(str(folder), deck, child), daemon=True)
+    proc.start()
+    child.close()
+    deadline = time.monotonic() + wall_limit_s + GRACE_S
+    message = None
+    while time.monotonic() < deadline:
+        if parent.poll(0.2):
+            try:
+                message = parent.recv()
+            except EOFError:
+                message = None
+            break
+        if not proc.is_alive():
+            break
+    if message is None and proc.is_alive():
+        proc.kill()
+        proc.join()
+        return "timeout", f"worker passed the wall-clock limit of {wall_limit_s} s"
+    proc.join(timeout=30)
+    if message is None:
+        code = proc.exitcode
+        how = f"killed by signal {-code}" if code is not None and code < 0 else f"exit {code}"
+        return "killed", f"LAMMPS worker died ({how})"
+    return message
+
+
+def _tail(path: Path, lines: int = 15) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except FileNotFoundError:
+        return ""
+
+
+def read_curve(folder: Path) -> np.ndarray:
+    """Columns: displacement_mm, load_kN, top_kN, bottom_kN, kinetic_J."""
+    path = folder / "curve.txt"
+    if not path.exists() or path.stat().st_size == 0:
+        return np.empty((0, 5))
+    rows = []
+    for line in path.read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        try:
+            rows.append([float(v) for v in line.split()])
+        except ValueError:
+            rows.append([float("nan")] * 5)
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def _log_facts(folder: Path) -> dict:
+    text = (folder / "log.lammps").read_text(errors="replace") if (
+        folder / "log.lammps").exists() else ""
+    facts = {"steps": 0, "timeout": "Wall time limit reached" in text or
+             "timer timeout" in text.lower() and "reached" in text.lower()}
+    dt = re.findall(r"^timestep\s+([\d.eE+-]+)\s*$", text, re.M)
+    if dt:
+        facts["timestep_s"] = float(dt[-1])
+    loops = re.findall(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", text)
+    if loops:
+        facts["loop_s"], facts["steps"] = float(loops[-1][0]), int(loops[-1][1])
+    for section in ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other"):
+        m = re.findall(rf"^{section}\s*\|\s*[\d.eE+-]+\s*\|\s*([\d.eE+-]+)", text, re.M)
+        if m:
+            facts[f"time_{section.lower()}_s"] = float(m[-1])
+    return facts
+
+
+def _read_dump_blocks(path: Path):
+    """Yield (timestep, rows) from a LAMMPS dump (local or custom) file."""
+    if not path.exists():
+        return
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            step = int(lines[i + 1])
+            n = int(lines[i + 3])
+            j = i + 4
+            while not lines[j].startswith("ITEM: ENTRIES") and not lines[j].startswith(
+                    "ITEM: ATOMS"):
+                j += 1
+            rows = np.array([[float(v) for v in ln.split()] for ln in lines[j + 1:j + 1 + n]])
+            yield step, rows.reshape(n, -1) if n else np.empty((0, 0))
+            i = j + 1 + n
+        else:
+            i += 1
+
+
+def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -> np.ndarray:
+    """Broken bonds as rows (x_mm, y_mm, displacement_mm, mode) with mode 0 tensile, 1 shear.
+
+    LAMMPS breaks a bond when Fr/F_rc + |Fs|/F_sc + |Tb|/T_bc >= 1 (twist is inert in 2D). A
+    bond counts as tensile when tension plus bending (the PFC parallel bond's normal-stress
+    terms) make up the larger share of that sum, as shear otherwise; the shares are taken from
+    the last bond-state snapshot before the break (every SNAPSHOTS_PER_OUTPUT samples)."""
+    path = folder / "broken_bonds.txt"
+    rows = []
+    if path.exists():
+        for line in path.read_text().splitlines():
+            parts = line.split()
+            if len(parts) == 5 and not line.startswith("ITEM"):
+                try:
+                    rows.append([float(v) for v in parts])
+                except ValueError:
+                    continue
+    if not rows:
+        return np.empty((0, 4))
+    broken = np.array(rows)                       # id1 id2 step x_m y_m
+    type_of, types = bond_types(packing, study.numerics.bond_types)
+    bond_type = {(int(i) + 1, int(j) + 1): int(k) for (i, j), k in zip(packing.bonds, type_of)}
+    snapshots = {step: rows for step, rows in _read_dump_blocks(folder / "bonds.dump")}
+    spins = {step: rows for step, rows in _read_dump_blocks(folder / "atoms.dump")}
+    steps = np.array(sorted(snapshots))
+    m = study.initial
+    out = []
+    for id1, id2, step_broken, x_m, y_m in broken:
+        a, b = sorted((int(id1), int(id2)))
+        mode = 0
+        k = bond_type.get((a, b))
+        before = steps[steps < step_broken] if len(steps) else steps
+        if k is not None and len(before):
+            step = int(before[-1])
+            snap, spin = snapshots[step], spins.get(step)
+            hit = np.flatnonzero(((snap[:, 0] == a) & (snap[:, 1] == b)) |
+                                 ((snap[:, 0] == b) & (snap[:, 1] == a)))
+            if len(hit) and spin is not None and len(spin) >= max(a, b):
+                row = snap[hit[0]]
+                i_atom, j_atom = int(row[0]), int(row[1])
+                xi, xj = spin[i_atom - 1, 1:3], spin[j_atom - 1, 1:3]
+                n = (xi - xj) / max(np.linalg.norm(xi - xj), 1e-30)
+                force = row[3:5]                              # total force on atom I
+                tension = max(0.0, -float(force @ n))
+                shear = float(np.linalg.norm(force - (force @ n) * n))
+                theta = [2 * np.arctan2(spin[q - 1, 4], spin[q - 1, 3]) for q in (i_atom,
+                                                                                    j_atom)]
+                bt = types[k - 1]
+                sigma, tau, e = m.sigma_c * 1e6, m.tau_c * 1e6, m.E_c * 1e9
+                tensile_share = (tension / (sigma * bt.area_m2)
+                                 + e * bt.rb_m * abs(theta[0] - theta[1]) / (sigma * bt.length_m))
+                shear_share = shear / (tau * bt.area_m2)
+                mode = int(shear_share > tensile_share)
+        out.append((x_m * 1e3, y_m * 1e3,
+                    step_broken * dt_s * study.loading.platen_speed_m_s * 1e3, mode))
+    return np.array(out)
+
+
+def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: dict):
+    if outcome in ("timeout", "killed", "failed"):
+        return outcome, message
+    if outcome == "error":
+        kind = "unstable" if any(p in message for p in UNSTABLE_PATTERNS) else "failed"
+        return kind, message
+    if facts.get("timeout"):
+        return "timeout", f"LAMMPS stopped at the wall-clock limit {study.numerics.wall_limit_s} s"
+    if len(curve) == 0:
+        return "failed", "no curve was written"
+    if not np.all(np.isfinite(curve)):
+        return "unstable", "NaN or infinite values in the load curve"
+    disp_m = curve[:, 0] * 1e-3
+    work = np.concatenate([[0.0], np.cumsum(np.diff(disp_m) * 0.5 *
+                                            (curve[1:, 1] + curve[:-1, 1]) * 1e3)])
+    late = work > 0.05 * max(work.max(), 1e-30)
+    if np.any(curve[late, 4] > RUNAWAY_KINETIC_RATIO * work[late]):
+        return "unstable", "kinetic energy exceeded the work done by the platens"
+    peak = int(np.argmax(curve[:, 1]))
+    if curve[-1, 1] < (1 - study.loading.drop_fraction) * curve[peak, 1] and peak > 0:
+        return "ok", ""
+    return "no_peak", (f"no drop of {study.loading.drop_fraction:.0%} below the peak before "
+                       f"{study.loading.max_displacement_mm} mm")
+
+
+def _summary(curve: np.ndarray) -> dict:
+    if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
+        return {"peak_load_kN": None, "peak_displacement_mm": None}
+    peak = int(np.argmax(curve[:, 1]))
+    load, disp = curve[peak, 1], curve[peak, 0]
+    work_J = float(np.trapezoid(curve[:peak + 1, 1] * 1e3, curve[:peak + 1, 0] * 1e-3)) \
+        if peak > 0 else 0.0
+    imbalance = abs(curve[peak, 2] - curve[peak, 3]) / max(abs(load), 1e-30)
+    kinetic_ratio = curve[peak, 4] / work_J if work_J > 0 else 0.0
+    rise = curve[: peak + 1]
+    sel = (rise[:, 1] >= 0.1 * load) & (rise[:, 1] <= 0.5 * load)
+    slope = float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
+    return {"peak_load_kN": float(load), "peak_displacement_mm": float(disp),
+            "imbalance_at_peak": float(imbalance), "kinetic_to_work_at_peak": float(kinetic_ratio),
+            "quasi_static": bool(imbalance <= IMBALANCE_LIMIT and
+                                 kinetic_ratio <= KINETIC_RATIO_LIMIT),
+            "initial_slope_kN_per_mm": slope}
+
+
+def _write_csv(path: Path, header: str, rows: np.ndarray, fmt: str = "%.8g") -> None:
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt=fmt)
+
+
+def run_study(study: Study, store: Store | None = None, *, packing: Packing | None = None) -> dict:
+    """Run the study's Brazilian test at its initial microparameters (or reuse the stored run)."""
+    store = store or Store()
+    check_runnable(study)
+    key = run_key(study)
+    stored = store.load(key)
+    if stored is not None:
+        return {**stored, "run_dir": str(store.path(key)), "cached": True}
+    packing = packing or load_packing(study.specimen, store.root)
+    scratch = store.scratch(key)
+    ctx = render_deck(study, packing, scratch)
+    start = time.perf_counter()
+    outcome, message = execute(scratch, study.numerics.wall_limit_s)
+    wall_s = time.perf_counter() - start
+    curve = read_curve(scratch)
+    facts = _log_facts(scratch)
+    status, reason = _status(outcome, message, curve, study, facts)
+    if status in ("failed", "unstable") and outcome != "done":
+        reason = f"{reason}\n--- last lines of log.lammps ---\n{_tail(scratch / 'log.lammps')}"
+    dt_s = facts.get("timestep_s")
+    cracks = classify_breaks(scratch, study, packing, dt_s) if dt_s else np.empty((0, 4))
+    for name in ("bonds.dump", "atoms.dump"):        # snapshots served their purpose
+        (scratch / name).unlink(missing_ok=True)
+    _write_csv(scratch / "curve.csv", "displacement_mm,load_kN,top_kN,bottom_kN,kinetic_J",
+               curve)
+    _write_csv(scratch / "cracks.csv", "x_mm,y_mm,displacement_mm,mode", cracks)
+    result = {
+        "status": status, "reason": reason, **_summary(curve), "wall_s": round(wall_s, 3),
+        "steps": facts.get("steps", 0), "particles": packing.particles,
+        "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),
+        "broken_tensile": int((cracks[:, 3] == 0).sum()) if len(cracks) else 0,
+        "broken_shear": int((cracks[:, 3] == 1).sum()) if len(cracks) else 0,
+        "microparameters": study.initial.as_dict(), "timestep_s": dt_s,
+        "porosity": round(packing.porosity, 4), "key": key,
+        "timing": {k: v for k, v in facts.items() if k.startswith("time_") or k == "loop_s"},
+    }
+    if status in ("timeout", "killed"):     # transient: record nothing as finished
+        store.discard(scratch)
+        return {**result, "status": "failed" if status == "killed" else status, "run_dir": None,
+                "cached": False}
+    final = store.commit(scratch, key, result)
+    return {**result, "run_dir": str(final), "cached": False}

@@ -1,0 +1,238 @@
+"""The specimen: a quasi-2D bonded disc packing between two flat platens.
+
+Packing is by radius expansion: particles (radii uniform in the study's range, drawn until
+their area fills the disc to the target porosity) start at random places at 60 % size and
+grow to full size while overlaps are relaxed geometrically (a Jacobi projection, inside the
+circular boundary). A polydisperse 2D packing jams near porosity 0.18; past that the overlaps
+that remain are trimmed from the radii, so the porosity reached is reported, not assumed.
+Every pair closer than `bond_gap_ratio * radius_min` is bonded; a particle with fewer than two
+bonds (a floater) is bonded to its nearest neighbours, and one that has none within reach is
+removed. The packing is stress free by construction (bonds take the packed state as their
+reference and no unbonded pair overlaps). Packings are cached by the hash of their fields.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .study import Specimen
+
+PACKING_VERSION = 1          # bump when the algorithm changes: it is part of the cache key
+GROWTH_ITERATIONS = 3000
+FLOATER_REACH = 0.5          # floaters bond to neighbours within this gap / radius_min
+
+
+@dataclass(frozen=True)
+class Packing:
+    """Particle centres x_m (n, 2), radii r_m (n,) and bonded pairs (m, 2), SI units."""
+
+    x_m: np.ndarray
+    r_m: np.ndarray
+    bonds: np.ndarray
+    disc_radius_m: float
+    thickness_m: float
+    porosity_target: float
+    removed_floaters: int
+
+    @property
+    def particles(self) -> int:
+        return len(self.r_m)
+
+    @property
+    def porosity(self) -> float:
+        return 1.0 - float(np.sum(np.pi * self.r_m**2)) / (np.pi * self.disc_radius_m**2)
+
+    @property
+    def coordination(self) -> float:
+        return 2.0 * len(self.bonds) / self.particles
+
+    @property
+    def platen_top_m(self) -> float:
+        return float(np.max(self.x_m[:, 1] + self.r_m))
+
+    @property
+    def platen_bottom_m(self) -> float:
+        return float(np.min(self.x_m[:, 1] - self.r_m))
+
+    def summary(self) -> dict:
+        return {"particles": self.particles, "bonds": int(len(self.bonds)),
+                "porosity": round(self.porosity, 4), "porosity_target": self.porosity_target,
+                "coordination": round(self.coordination, 3),
+                "removed_floaters": self.removed_floaters}
+
+
+def specimen_hash(spec: Specimen) -> str:
+    state = {"specimen": asdict(spec), "packing_version": PACKING_VERSION}
+    return hashlib.sha256(json.dumps(state, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def estimated_particles(spec: Specimen) -> int:
+    """Particle count the packing will draw (before trimming), for a size check up front."""
+    mean_area = np.pi * (spec.radius_min_mm**2 + spec.radius_min_mm * spec.radius_max_mm
+                         + spec.radius_max_mm**2) / 3.0
+    return int((1 - spec.porosity) * np.pi * (spec.diameter_mm / 2) ** 2 / mean_area) + 1
+
+
+def _draw_radii(rng, spec: Specimen, disc_r: float) -> np.ndarray:
+    target_area = (1.0 - spec.porosity) * np.pi * disc_r**2
+    n_guess = estimated_particles(spec) + 16
+    r = rng.uniform(spec.radius_min_mm, spec.radius_max_mm, size=2 * n_guess)
+    n = int(np.searchsorted(np.cumsum(np.pi * r**2), target_area)) + 1
+    return r[:n]
+
+
+def _relax(x, r, disc_r):
+    """Grow from 60 % size to full size while projecting overlapping pairs apart."""
+    n = len(r)
+    reach = 2.0 * r.max()
+    for it in range(GROWTH_ITERATIONS):
+        scale = min(1.0, 0.6 + 0.8 * it / GROWTH_ITERATIONS)
+        rs = r * scale
+        pairs = cKDTree(x).query_pairs(reach * scale, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = x[j] - x[i]
+        dist = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
+        overlap = rs[i] + rs[j] - dist
+        hit = overlap > 0
+        i, j, d, dist, overlap = i[hit], j[hit], d[hit], dist[hit], overlap[hit]
+        push = (d / dist[:, None]) * (0.5 * overlap)[:, None]
+        w = (rs[j] ** 2 / (rs[i] ** 2 + rs[j] ** 2))[:, None]   # the smaller disc moves more
+        dx = np.zeros((n, 2))
+        np.add.at(dx, i, -push * w)       # half the overlap a pass: under-relaxed, stable
+        np.add.at(dx, j, push * (1 - w))
+        x = x + dx
+        rad = np.linalg.norm(x, axis=1)
+        out = rad + rs > disc_r
+        x[out] *= ((disc_r - rs[out]) / rad[out])[:, None]
+        if scale == 1.0 and (not len(overlap) or overlap.max() < 1e-4 * r.min()):
+            break
+    return x
+
+
+def _trim_overlaps(x, r):
+    """Shrink radii until no pair overlaps (the jammed packing keeps small overlaps)."""
+    r = r.copy()
+    for _ in range(100):
+        pairs = cKDTree(x).query_pairs(2 * r.max(), output_type="ndarray")
+        dist = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+        overlap = r[pairs[:, 0]] + r[pairs[:, 1]] - dist
+        hit = overlap > 0
+        if not hit.any():
+            break
+        shrink = np.zeros_like(r)
+        np.maximum.at(shrink, pairs[hit, 0], overlap[hit] / 2)
+        np.maximum.at(shrink, pairs[hit, 1], overlap[hit] / 2)
+        r -= shrink * (1 + 1e-9)
+    return r
+
+
+def _bond(x, r, gap_max, floater_gap):
+    tree = cKDTree(x)
+    pairs = tree.query_pairs(2 * r.max() + floater_gap, output_type="ndarray")
+    gap = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
+    bonded = gap <= gap_max
+    counts = np.bincount(pairs[bonded].ravel(), minlength=len(r))
+    # floaters: add their nearest neighbours (by gap) until they hold two bonds
+    for p in np.flatnonzero(counts < 2):
+        cand = np.flatnonzero(((pairs[:, 0] == p) | (pairs[:, 1] == p)) & ~bonded
+                              & (gap <= floater_gap))
+        for k in cand[np.argsort(gap[cand])][: 2 - counts[p]]:
+            bonded[k] = True
+            counts[pairs[k]] += 1
+    return pairs[bonded], counts
+
+
+def build_packing(spec: Specimen) -> Packing:
+    rng = np.random.default_rng(spec.seed)
+    disc_r = spec.diameter_mm / 2.0
+    r = _draw_radii(rng, spec, disc_r)
+    rho = np.sqrt(rng.uniform(0, 1, len(r))) * (disc_r - r)
+    theta = rng.uniform(0, 2 * np.pi, len(r))
+    x = np.c_[rho * np.cos(theta), rho * np.sin(theta)]
+    x = _relax(x, r, disc_r)
+    r = _trim_overlaps(x, r)
+    gap_max = spec.bond_gap_ratio * spec.radius_min_mm
+    bonds, counts = _bond(x, r, gap_max, FLOATER_REACH * spec.radius_min_mm)
+    keep = counts > 0
+    removed = int((~keep).sum())
+    if removed:
+        index = np.cumsum(keep) - 1
+        x, r = x[keep], r[keep]
+        bonds = index[bonds]
+    order = np.lexsort((bonds[:, 1], bonds[:, 0]))
+    return Packing(x_m=x * 1e-3, r_m=r * 1e-3, bonds=bonds[order].astype(np.int64),
+                   disc_radius_m=disc_r * 1e-3, thickness_m=spec.thickness_mm * 1e-3,
+                   porosity_target=spec.porosity, removed_floaters=removed)
+
+
+def load_packing(spec: Specimen, store_root: Path) -> Packing:
+    """The packing for `spec`, from the cache under `store_root/specimens/` or built now."""
+    folder = Path(store_root) / "specimens"
+    path = folder / f"{specimen_hash(spec)}.npz"
+    if path.exists():
+        z = np.load(path)
+        return Packing(x_m=z["x_m"], r_m=z["r_m"], bonds=z["bonds"],
+                       disc_radius_m=float(z["disc_radius_m"]),
+                       thickness_m=float(z["thickness_m"]),
+                       porosity_target=float(z["porosity_target"]),
+                       removed_floaters=int(z["removed_floaters"]))
+    packing = build_packing(spec)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".{path.stem}.{os.getpid()}.npz"
+    np.savez(tmp, x_m=packing.x_m, r_m=packing.r_m, bonds=packing.bonds,
+             disc_radius_m=packing.disc_radius_m, thickness_m=packing.thickness_m,
+             porosity_target=packing.porosity_target, removed_floaters=packing.removed_floaters)
+    os.replace(tmp, path)    # atomic: a reader never sees half a file
+    return packing
+
+
+@dataclass(frozen=True)
+class BondType:
+    """One bond_coeff type: mean geometry of the bonds binned into it (SI units).
+
+    area_m2 = 2 Rb t, inertia_m4 = (2 Rb)^3 t / 12, length_m = initial centre distance;
+    meff_area_m2 and ieff_m4 give the pair's effective mass and inertia per unit rho*t."""
+
+    count: int
+    rb_m: float
+    length_m: float
+    area_m2: float
+    inertia_m4: float
+    meff_area_m2: float
+    ieff_m4: float
+
+
+def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondType]]:
+    """Bin bonds into at most `n_types` types by Rb = min(R1, R2) (equal-count bins), so that
+    with n_types >= bonds every bond has its own exact coefficients."""
+    i, j = packing.bonds[:, 0], packing.bonds[:, 1]
+    if len(i) == 0:      # no bonds (a contact-only check): one unused type, LAMMPS wants one
+        i, j = np.array([0]), np.array([min(1, packing.particles - 1)])
+    r1, r2 = packing.r_m[i], packing.r_m[j]
+    rb = np.minimum(r1, r2)
+    length = np.linalg.norm(packing.x_m[i] - packing.x_m[j], axis=1)
+    t = packing.thickness_m
+    a1, a2 = np.pi * r1**2, np.pi * r2**2
+    meff = a1 * a2 / (a1 + a2)
+    in1, in2 = 0.5 * a1 * r1**2, 0.5 * a2 * r2**2
+    ieff = in1 * in2 / (in1 + in2)
+    n_types = max(1, min(n_types, len(rb)))
+    order = np.argsort(rb, kind="stable")
+    type_of = np.empty(len(packing.bonds), dtype=np.int64)
+    types = []
+    for k, members in enumerate(np.array_split(order, n_types)):
+        type_of[members[members < len(type_of)]] = k + 1
+        rb_k = float(rb[members].mean())
+        types.append(BondType(count=len(members), rb_m=rb_k,
+                              length_m=float(length[members].mean()), area_m2=2 * rb_k * t,
+                              inertia_m4=(2 * rb_k) ** 3 * t / 12.0,
+                              meff_area_m2=float(meff[members].mean()),
+                              ieff_m4=float(ieff[members].mean())))
+    return type_of, types
