@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .lammps_env import LammpsUnavailable
-from .study import NAME_PATTERN, StudyError, load_study
+from .study import StudyError, load_study
 
 
 def _add_set(p):

@@ -49,7 +49,8 @@ def lammps_module():
     try:
         import lammps
     except (ImportError, OSError) as exc:
-        raise LammpsUnavailable(f"cannot import the LAMMPS Python module ({exc}): {HOW_TO_GET}")
+        raise LammpsUnavailable(
+            f"cannot import the LAMMPS Python module ({exc}): {HOW_TO_GET}") from exc
     return lammps
 
 

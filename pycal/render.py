@@ -32,6 +32,8 @@ class Number(str):
 
 
 def num(value) -> Number:
+    if isinstance(value, jinja2.Undefined):
+        str(value)              # StrictUndefined raises UndefinedError naming the value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"deck values must be numbers, got {type(value).__name__}: {value!r}")
     if isinstance(value, int):

@@ -199,7 +199,8 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -
         return np.empty((0, 4))
     broken = np.array(rows)                       # id1 id2 step x_m y_m
     type_of, types = bond_types(packing, study.numerics.bond_types)
-    bond_type = {(int(i) + 1, int(j) + 1): int(k) for (i, j), k in zip(packing.bonds, type_of)}
+    bond_type = {(int(i) + 1, int(j) + 1): int(k)
+                 for (i, j), k in zip(packing.bonds, type_of, strict=True)}
     snapshots = {step: rows for step, rows in _read_dump_blocks(folder / "bonds.dump")}
     spins = {step: rows for step, rows in _read_dump_blocks(folder / "atoms.dump")}
     steps = np.array(sorted(snapshots))

@@ -130,7 +130,7 @@ class Study:
     def free(self) -> list[str]:
         return [p for p in PARAMETERS if p in self.steps and p not in self.fixed]
 
-    def with_microparameters(self, **values) -> "Study":
+    def with_microparameters(self, **values) -> Study:
         return replace(self, initial=replace(self.initial, **values))
 
 

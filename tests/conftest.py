@@ -1,0 +1,50 @@
+"""Shared fixtures: one run store per test session, and the small disc run once."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pycal.run import run_study
+from pycal.store import Store
+from pycal.study import load_study
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ROOT / "decks" / "small" / "study.yaml"
+C35 = ROOT / "decks" / "c35" / "study.yaml"
+
+
+@pytest.fixture(scope="session")
+def store_root(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("runs")
+    os.environ["PYCAL_RUNS"] = str(root)     # the CLI in subprocesses uses the same store
+    return root
+
+
+@pytest.fixture(scope="session")
+def store(store_root) -> Store:
+    return Store(store_root)
+
+
+@pytest.fixture(scope="session")
+def small_study():
+    return load_study(SMALL)
+
+
+@pytest.fixture(scope="session")
+def small_result(small_study, store) -> dict:
+    """The small disc at its initial microparameters, run once per session."""
+    return run_study(small_study, store)
+
+
+def pycal(*args, cwd=ROOT, check=False) -> subprocess.CompletedProcess:
+    """Run the real `pycal` command line (a subprocess, as a user would)."""
+    proc = subprocess.run([sys.executable, "-m", "pycal.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, env=os.environ.copy(), timeout=1800)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"pycal {' '.join(map(str, args))} failed:\n{proc.stderr}")
+    return proc

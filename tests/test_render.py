@@ -1,0 +1,60 @@
+"""Deck generation: deterministic, strict, numbers only; checked-in decks match a fresh render."""
+
+from __future__ import annotations
+
+import re
+
+import jinja2
+import pytest
+
+from pycal.render import DATA_NAME, DECK_NAME, deck_context, environment, num, render_deck
+from pycal.specimen import load_packing
+from pycal.study import load_study
+
+from .conftest import C35, SMALL
+
+
+def test_render_is_deterministic(small_study, store, tmp_path):
+    packing = load_packing(small_study.specimen, store.root)
+    render_deck(small_study, packing, tmp_path / "a")
+    render_deck(small_study, packing, tmp_path / "b")
+    for name in (DECK_NAME, DATA_NAME):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+@pytest.mark.parametrize("study_path", [SMALL, C35], ids=["small", "c35"])
+def test_checked_in_deck_matches_fresh_render(study_path, store, tmp_path):
+    study = load_study(study_path)
+    render_deck(study, load_packing(study.specimen, store.root), tmp_path)
+    for name in (DECK_NAME, DATA_NAME):
+        shipped = (study_path.parent / name).read_text()
+        assert shipped == (tmp_path / name).read_text(), (
+            f"{study_path.parent / name} is stale: re-render with "
+            f"`pycal render {study_path} -o {study_path.parent}`")
+
+
+def test_missing_value_is_an_error_not_an_empty_string(small_study, store):
+    ctx = deck_context(small_study, load_packing(small_study.specimen, store.root))
+    del ctx["sigma_c"]
+    with pytest.raises(jinja2.UndefinedError):
+        environment().get_template("in.brazilian.j2").render(ctx)
+
+
+def test_every_index_variable_is_a_number(small_study, store, tmp_path):
+    render_deck(small_study, load_packing(small_study.specimen, store.root), tmp_path)
+    deck = (tmp_path / DECK_NAME).read_text()
+    values = re.findall(r"^variable\s+(\S+)\s+index\s+(\S+)", deck, re.M)
+    assert {"E_c", "kn_ks", "mu", "sigma_c", "tau_c", "platen_speed"} <= {k for k, _ in values}
+    for _name, value in values:
+        float(value)     # raises if anything but a number reached the deck
+
+
+def test_deck_refuses_text_in_place_of_a_number(small_study, store):
+    ctx = deck_context(small_study, load_packing(small_study.specimen, store.root))
+    ctx["sigma_c"] = "30\nshell touch pwned"
+    with pytest.raises(TypeError):
+        environment().get_template("in.brazilian.j2").render(ctx)
+    with pytest.raises(TypeError):
+        num("1; shell rm -rf /")
+    with pytest.raises(ValueError):
+        num(float("nan"))
