@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .lammps_env import LammpsUnavailable
-from .study import StudyError, load_study
+from .study import PARAMETERS, StudyError, load_study
 
 
 def _add_set(p):
@@ -62,6 +62,127 @@ def cmd_render(args) -> int:
     return 0
 
 
+def _sweep_table(study, store) -> Path:
+    from .sweep import sweep_folder
+    return sweep_folder(study, store, study.initial.as_dict(), study.steps) / "sweep.csv"
+
+
+def cmd_sweep(args) -> int:
+    from .store import Store
+    from .sweep import sweep
+
+    study = load_study(args.study)
+    if not study.swept():
+        raise StudyError(study.path, "steps", "no parameter to sweep: give steps")
+    path, rows = sweep(study, Store(), workers=args.workers, scheduler=args.scheduler)
+    failed = [r for r in rows if r["status"] != "ok"]
+    print(f"sweep of {len(rows)} runs ({len(failed)} not ok) -> {path}")
+    for r in failed:
+        print(f"  {r['status']}: {', '.join(f'{p}={r[p]:g}' for p in PARAMETERS)}")
+    return 0
+
+
+def _fit_for(study, results: str | None):
+    from .fit import fit_table, read_results_csv
+    from .store import Store
+
+    if results:
+        path = Path(results)
+    else:
+        path = _sweep_table(study, Store())
+        if not path.exists():
+            raise StudyError(study.path, "steps", f"no sweep table at {path}: run `pycal sweep "
+                                                  f"{study.path}` first, or pass --results CSV")
+    rows = read_results_csv(path)
+    fit = fit_table(rows, study.initial.as_dict(), study.swept(),
+                    study.calibration.r2_threshold, source=str(path))
+    return fit, path
+
+
+def cmd_fit(args) -> int:
+    from .fit import write_fit
+
+    study = load_study(args.study)
+    fit, source = _fit_for(study, args.results)
+    out = write_fit(fit, study.swept(), source.parent / "fit")
+    if args.json:
+        _print_json({"coefficients": fit.coefficients, "r2": fit.r2,
+                     "intercepts": fit.intercepts, "outputs": {k: str(v) for k, v in out.items()}})
+    else:
+        print((out["markdown"]).read_text())
+        print(f"tables and plots: {out['markdown']}, {out['json']}, {out['plot']}")
+    return 0
+
+
+def cmd_optimize(args) -> int:
+    from .fit import load_fit_json
+    from .optimize import LinearModel, estimate_markdown, solve
+
+    study = load_study(args.study)
+    if study.target is None:
+        raise StudyError(study.path, "target", "missing: optimize needs target.peak_load_kN "
+                                               "and target.peak_displacement_mm")
+    if args.fit:
+        fit, where = load_fit_json(Path(args.fit)), Path(args.fit).parent
+    else:
+        fit, source = _fit_for(study, None)
+        where = source.parent
+    model = LinearModel(fit.intercepts, fit.coefficients)
+    target = {"peak_load_kN": study.target.peak_load_kN,
+              "peak_displacement_mm": study.target.peak_displacement_mm}
+    x0 = study.initial.as_dict()
+    est = solve(model, x0, study.steps, study.free(), study.fixed, study.constraints, target,
+                study.calibration.objective, source=str(study.path))
+    if not est.reachable:
+        raise StudyError(study.path, "target", "out of reach of the fitted model within "
+                         "X0 +- 2 dX and the constraints: the closest it gets is "
+                         f"{est.predicted['peak_load_kN']:.4g} kN, "
+                         f"{est.predicted['peak_displacement_mm']:.4g} mm (widen steps, or run "
+                         "`pycal calibrate`, which moves X0 first)")
+    out = where / "estimate"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "estimate.md").write_text(estimate_markdown(est, x0, study.free()))
+    (out / "estimate.json").write_text(json.dumps(est.as_json(), indent=2, sort_keys=True))
+    if args.json:
+        _print_json({**est.as_json(), "outputs": str(out)})
+    else:
+        print(estimate_markdown(est, x0, study.free()))
+        print(f"tables: {out / 'estimate.md'}, {out / 'estimate.json'}")
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from .calibrate import Calibration
+    from .report import write_report
+    from .run import run_state
+    from .store import Store, state_hash
+
+    study = load_study(args.study)
+    store = Store()
+    cal = Calibration(study, store, workers=args.workers, scheduler=args.scheduler,
+                      progress=not args.json)
+    summary = cal.run(args.iterations)
+    key = state_hash({"run": run_state(study), "steps": study.steps, "fixed": study.fixed,
+                      "constraints": [c.text for c in study.constraints],
+                      "target": str(study.target), "calibration": str(study.calibration),
+                      "iterations": args.iterations})
+    report = write_report(cal, summary, store.root / "calibrations" / f"{study.name}-{key[:10]}")
+    summary["report"] = str(report)
+    if args.json:
+        _print_json(summary)
+    else:
+        e = summary["error_percent"]
+        print(f"{study.name}: estimate " + ", ".join(f"{p}={v:.4g}" for p, v in
+                                                      summary["estimate"].items()))
+        print(f"verified {summary['verified']['peak_load_kN']:.4g} kN at "
+              f"{summary['verified']['peak_displacement_mm']:.4g} mm; errors load "
+              f"{e['load']:.2f} %, displacement {e['displacement']:.2f} %; "
+              f"{summary['runs']} LAMMPS runs, {summary['iterations']} iterations, "
+              f"{summary['wall_s']:.0f} s")
+        print(f"report: {report}")
+    return 0 if summary["converged"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pycal", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -75,6 +196,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(p)
     p.add_argument("-o", "--output", required=True, help="folder to write the deck into")
     p.set_defaults(func=cmd_render)
+    for name, func, text in (("sweep", cmd_sweep, "one-at-a-time sweep around X0"),
+                             ("calibrate", cmd_calibrate, "jump, sweep, fit, estimate, verify, "
+                                                          "iterate, report")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("study")
+        p.add_argument("--workers", type=int, default=None,
+                       help="local parallel runs (default: one per core)")
+        p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+        if name == "calibrate":
+            p.add_argument("--iterations", type=int, default=None,
+                           help="iterations after the first estimate (default: study's)")
+            p.add_argument("--json", action="store_true")
+        p.set_defaults(func=func)
+    p = sub.add_parser("fit", help="linear response coefficients from a sweep table")
+    p.add_argument("study")
+    p.add_argument("--results", help="a results CSV from any simulator (same columns)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_fit)
+    p = sub.add_parser("optimize", help="constrained estimate from the fitted responses")
+    p.add_argument("study")
+    p.add_argument("--fit", help="a fit.json to optimise on (no LAMMPS needed)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_optimize)
     return parser
 
 

@@ -12,9 +12,10 @@ timed-out runs are not stored as finished, so a re-run computes them again.
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
+import json
 import re
+import subprocess
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -67,52 +68,27 @@ def check_runnable(study: Study) -> None:
                          f"{STABLE_TIMESTEP_FACTOR} of this model (runs blow up)")
 
 
-def _worker(folder: str, deck: str, conn) -> None:
-    os.chdir(folder)
-    from .lammps_env import new_lammps
-    try:
-        lmp = new_lammps(["-screen", "none", "-log", "log.lammps", "-nocite"])
-    except Exception as exc:            # noqa: BLE001 - reported to the parent
-        conn.send(("failed", f"cannot start LAMMPS: {exc}"))
-        return
-    try:
-        lmp.file(deck)
-        conn.send(("done", ""))
-    except Exception as exc:            # noqa: BLE001 - LAMMPS errors arrive as exceptions
-        conn.send(("error", str(exc).strip()))
-    finally:
-        lmp.close()
-
-
 def execute(folder: Path, wall_limit_s: float, deck: str = DECK_NAME) -> tuple[str, str]:
-    """Run `deck` in `folder` in a worker process: (outcome, message), outcome one of done,
+    """Run `deck` in `folder` in a worker subprocess: (outcome, message), outcome one of done,
     error (LAMMPS raised), failed, killed, timeout."""
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_worker, args=(str(folder), deck, child), daemon=True)
-    proc.start()
-    child.close()
-    deadline = time.monotonic() + wall_limit_s + GRACE_S
-    message = None
-    while time.monotonic() < deadline:
-        if parent.poll(0.2):
-            try:
-                message = parent.recv()
-            except EOFError:
-                message = None
-            break
-        if not proc.is_alive():
-            break
-    if message is None and proc.is_alive():
+    folder = Path(folder)
+    (folder / "worker.json").unlink(missing_ok=True)
+    proc = subprocess.Popen([sys.executable, "-m", "pycal.worker", str(folder), deck],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _, stderr = proc.communicate(timeout=wall_limit_s + GRACE_S)
+    except subprocess.TimeoutExpired:
         proc.kill()
-        proc.join()
+        proc.communicate()
         return "timeout", f"worker passed the wall-clock limit of {wall_limit_s} s"
-    proc.join(timeout=30)
-    if message is None:
-        code = proc.exitcode
-        how = f"killed by signal {-code}" if code is not None and code < 0 else f"exit {code}"
-        return "killed", f"LAMMPS worker died ({how})"
-    return message
+    try:
+        report = json.loads((folder / "worker.json").read_text())
+        return report["outcome"], report["message"]
+    except (FileNotFoundError, json.JSONDecodeError, KeyError):
+        code = proc.returncode
+        how = f"killed by signal {-code}" if code < 0 else f"exit {code}"
+        tail = stderr.decode(errors="replace").strip().splitlines()[-3:]
+        return "killed", f"LAMMPS worker died ({how}) {' '.join(tail)}".strip()
 
 
 def _tail(path: Path, lines: int = 15) -> str:

@@ -23,7 +23,7 @@ initial:
   sigma_c: 200.0
   tau_c: 300.0
 steps:
-  E_c: 1.0
+  E_c: 2.0
   kn_ks: 0.1
   mu: 0.1
   sigma_c: 20.0

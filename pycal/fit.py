@@ -1,0 +1,187 @@
+"""Linear response coefficients from a one-at-a-time table (the paper's Table 3).
+
+For each parameter, least-squares lines of peak load and of peak displacement against it, over
+the rows where every other parameter sits at X0. A slope whose R^2 is below the threshold is set
+to 0 (the paper's rule: the parameter is deemed to have no effect). The constants follow the
+paper: a0 = F(X0) - sum a_i X0_i, b0 likewise. Pure functions of tables: no LAMMPS needed, so a
+PFC or YADE user's sweep in the same columns fits the same way.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .study import PARAMETERS, StudyError
+
+RESPONSES = ("peak_load_kN", "peak_displacement_mm")
+RESULT_COLUMNS = [*PARAMETERS, *RESPONSES]
+
+
+@dataclass(frozen=True)
+class Fit:
+    x0: dict
+    coefficients: dict          # response -> parameter -> slope (0 where R^2 < threshold)
+    slopes: dict                # response -> parameter -> slope as fitted
+    r2: dict                    # response -> parameter -> R^2
+    intercepts: dict            # response -> a0 / b0
+    at_x0: dict                 # response -> value at X0
+    threshold: float
+    points: dict = field(default_factory=dict)   # parameter -> (x, F, d) arrays, for plots
+
+    def predict(self, x: dict) -> dict:
+        return {resp: self.intercepts[resp] + sum(c * x[p] for p, c in
+                                                   self.coefficients[resp].items())
+                for resp in RESPONSES}
+
+    def as_json(self) -> dict:
+        return {"coefficients": self.coefficients, "r2": self.r2, "intercepts": self.intercepts,
+                "slopes_fitted": self.slopes, "x0": self.x0, "at_x0": self.at_x0,
+                "r2_threshold": self.threshold}
+
+
+def read_results_csv(path: Path) -> list[dict]:
+    """A sweep table: columns E_c..tau_c, peak_load_kN, peak_displacement_mm, optional status
+    (rows not `ok` are left out)."""
+    path = Path(path)
+    if not path.is_file():
+        raise StudyError(path, "file", "does not exist")
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames or []
+        missing = [c for c in RESULT_COLUMNS if c not in header]
+        if missing:
+            raise StudyError(path, missing[0], f"missing column; need {','.join(RESULT_COLUMNS)}")
+        rows = []
+        for n, row in enumerate(reader, start=2):
+            if "status" in row and row["status"] not in ("ok", None):
+                continue
+            parsed = {}
+            for c in RESULT_COLUMNS:
+                try:
+                    parsed[c] = float(row[c])
+                except (TypeError, ValueError):
+                    raise StudyError(path, f"line {n}, column {c}",
+                                     f"not a number: {row[c]!r}") from None
+                if not math.isfinite(parsed[c]):
+                    raise StudyError(path, f"line {n}, column {c}", "must be finite")
+            rows.append(parsed)
+    if not rows:
+        raise StudyError(path, "rows", "no usable rows (status ok with numbers)")
+    return rows
+
+
+def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """slope, intercept, R^2 (a flat response, zero variance, has R^2 = 0)."""
+    slope, intercept = np.polyfit(x, y, 1)
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    if ss_tot <= 1e-24 * max(1.0, float(np.mean(y**2))):
+        return 0.0, float(y.mean()), 0.0
+    ss_res = float(np.sum((y - (slope * x + intercept)) ** 2))
+    return float(slope), float(intercept), max(0.0, 1.0 - ss_res / ss_tot)
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
+
+
+def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: float = 0.7,
+              source: str = "results") -> Fit:
+    """Fit each parameter's line over the rows where the others sit at X0."""
+    coefficients = {r: {p: 0.0 for p in PARAMETERS} for r in RESPONSES}
+    slopes = {r: {} for r in RESPONSES}
+    r2 = {r: {} for r in RESPONSES}
+    points = {}
+    centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
+    for p in parameters:
+        sel = [row for row in rows
+               if all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+        xs = np.array([row[p] for row in sel])
+        if len(np.unique(xs)) < 2:
+            raise StudyError(source, p, f"fewer than two values of {p} with the other "
+                                        "parameters at X0: not a one-at-a-time table around "
+                                        "the study's initial values")
+        points[p] = (xs, *(np.array([row[r] for row in sel]) for r in RESPONSES))
+        for k, resp in enumerate(RESPONSES):
+            slope, _, rr = _line(xs, points[p][1 + k])
+            slopes[resp][p], r2[resp][p] = slope, rr
+            coefficients[resp][p] = slope if rr >= threshold else 0.0
+    at_x0 = {}
+    for resp in RESPONSES:
+        if centre:
+            at_x0[resp] = float(np.mean([row[resp] for row in centre]))
+        else:     # no centre row: the mean of each line's value at X0
+            at_x0[resp] = float(np.mean([np.polyval(np.polyfit(points[p][0], points[p][
+                1 + RESPONSES.index(resp)], 1), x0[p]) for p in parameters]))
+    intercepts = {resp: at_x0[resp] - sum(coefficients[resp][p] * x0[p] for p in PARAMETERS)
+                  for resp in RESPONSES}
+    return Fit(x0=dict(x0), coefficients=coefficients, slopes=slopes, r2=r2,
+               intercepts=intercepts, at_x0=at_x0, threshold=threshold, points=points)
+
+
+def fit_markdown(fit: Fit, parameters: list[str]) -> str:
+    lines = ["| parameter | a_i (kN per unit) | R^2 (load) | b_i (mm per unit) | R^2 (disp.) |",
+             "|---|---:|---:|---:|---:|"]
+    for p in parameters:
+        lines.append(f"| {p} | {fit.coefficients['peak_load_kN'][p]:.6g} | "
+                     f"{fit.r2['peak_load_kN'][p]:.3f} | "
+                     f"{fit.coefficients['peak_displacement_mm'][p]:.6g} | "
+                     f"{fit.r2['peak_displacement_mm'][p]:.3f} |")
+    lines.append(f"| constant | a0 = {fit.intercepts['peak_load_kN']:.6g} | | "
+                 f"b0 = {fit.intercepts['peak_displacement_mm']:.6g} | |")
+    lines.append("")
+    lines.append(f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json).")
+    return "\n".join(lines) + "\n"
+
+
+def plot_fit(fit: Fit, parameters: list[str], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(parameters), figsize=(3.2 * len(parameters), 5.6),
+                             squeeze=False)
+    for j, p in enumerate(parameters):
+        xs = fit.points[p][0]
+        for i, resp in enumerate(RESPONSES):
+            ax = axes[i][j]
+            ys = fit.points[p][1 + i]
+            ax.plot(xs, ys, "o", color="C0")
+            grid = np.linspace(xs.min(), xs.max(), 10)
+            slope = fit.slopes[resp][p]
+            ax.plot(grid, fit.at_x0[resp] + slope * (grid - fit.x0[p]),
+                    "-" if fit.coefficients[resp][p] else "--", color="C1")
+            ax.set_title(f"R$^2$ = {fit.r2[resp][p]:.2f}", fontsize=9)
+            ax.set_xlabel(p)
+            if j == 0:
+                ax.set_ylabel("peak load (kN)" if i == 0 else "displacement at peak (mm)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_fit(fit: Fit, parameters: list[str], folder: Path) -> dict:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
+    (folder / "fit.md").write_text(fit_markdown(fit, parameters))
+    plot_fit(fit, parameters, folder / "fit.png")
+    return {"json": folder / "fit.json", "markdown": folder / "fit.md", "plot": folder / "fit.png"}
+
+
+def load_fit_json(path: Path) -> Fit:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+        return Fit(x0=data["x0"], coefficients=data["coefficients"],
+                   slopes=data.get("slopes_fitted", data["coefficients"]), r2=data["r2"],
+                   intercepts=data["intercepts"], at_x0=data.get("at_x0", {}),
+                   threshold=data.get("r2_threshold", 0.7))
+    except FileNotFoundError:
+        raise StudyError(path, "file", "does not exist") from None
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise StudyError(path, "fit", f"not a pycal fit JSON ({exc})") from None

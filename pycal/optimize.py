@@ -1,0 +1,156 @@
+"""The constrained estimate (the paper's Table 4) from a linear response model.
+
+Minimise the misfit of the linear responses to the target over the free parameters, within
+X0 +- 2 dX, with fixed values held and the study's linear inequality constraints. Objectives:
+`relative` (default: each residual divided by its target, so the answer does not depend on the
+units) and `paper` (eq. 7 as printed: kN and mm mixed). Two targets and up to four free
+parameters leave a family of minimisers: the rule is to take the one nearest X0 measured in
+step units, sum(((X_i - X0_i) / dX_i)^2), which is unique. Pure functions: no LAMMPS.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog, minimize
+
+from .fit import RESPONSES
+from .study import PARAMETERS, Constraint, StudyError
+
+PHYSICAL_LOWER = {"E_c": 1e-3, "kn_ks": 1e-3, "mu": 0.0, "sigma_c": 1e-3, "tau_c": 1e-3}
+REACH_TOLERANCE = 1e-3      # relative residual above which the target counts as out of reach
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """response = intercept + sum(coefficient_p * X_p), for peak load and peak displacement."""
+
+    intercepts: dict
+    coefficients: dict
+
+    def predict(self, x: dict) -> dict:
+        return {r: self.intercepts[r] + sum(c * x[p] for p, c in self.coefficients[r].items())
+                for r in RESPONSES}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    x: dict
+    predicted: dict
+    objective: float
+    unique: bool
+    reachable: bool
+    message: str
+    bounds: dict
+
+    def as_json(self) -> dict:
+        return {"estimate": self.x, "predicted": self.predicted, "objective": self.objective,
+                "unique": self.unique, "reachable": self.reachable, "message": self.message,
+                "bounds": self.bounds}
+
+
+def misfit(predicted: dict, target: dict, objective: str) -> float:
+    """Eq. 7: sqrt(1/2 sum(residual^2)), residuals relative to the target by default."""
+    res = [predicted[r] - target[r] for r in RESPONSES]
+    if objective == "relative":
+        res = [e / target[r] for e, r in zip(res, RESPONSES, strict=True)]
+    return math.sqrt(0.5 * sum(e * e for e in res))
+
+
+def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dict,
+          constraints: tuple[Constraint, ...], target: dict, objective: str = "relative",
+          source: str = "study", anchor: dict | None = None) -> Estimate:
+    """The estimate nearest `anchor` (default X0; in step units) among the minimisers of the
+    misfit within X0 +- 2 dX."""
+    base = {p: fixed.get(p, x0[p]) for p in PARAMETERS}
+    k = len(free)
+    if k == 0:
+        raise StudyError(source, "steps", "no free parameter: give steps to at least one "
+                                          "parameter that is not fixed")
+    scale = np.array([abs(steps[p]) for p in free])
+    centre = np.array([x0[p] for p in free])
+    lo = np.array([max(x0[p] - 2 * abs(steps[p]), PHYSICAL_LOWER[p]) for p in free])
+    hi = np.array([x0[p] + 2 * abs(steps[p]) for p in free])
+    if np.any(hi < lo):
+        bad = free[int(np.argmax(hi < lo))]
+        raise StudyError(source, f"steps.{bad}", "the range X0 +- 2 dX lies outside the "
+                                                 "physical range")
+    # in scaled variables z = (x - x0) / dx: z in [zlo, zhi]
+    zlo, zhi = (lo - centre) / scale, (hi - centre) / scale
+    weights = np.array([1 / target[r] if objective == "relative" else 1.0 for r in RESPONSES])
+    a = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+    offset = np.array([model.predict(base)[r] for r in RESPONSES]) + a @ (centre - [
+        base[p] for p in free])
+    # residual(z) = W (A (centre + dx z) + offset - A centre - target) = M z + v
+    m = weights[:, None] * a * scale[None, :]
+    v = weights * (offset - np.array([target[r] for r in RESPONSES]))
+    # constraints: sum c_p x_p >= rhs  ->  g z >= h
+    g, h = [], []
+    for c in constraints:
+        coef = dict(c.coefficients)
+        row = np.array([coef.get(p, 0.0) * s for p, s in zip(free, scale, strict=True)])
+        rhs = c.rhs - sum(coef.get(p, 0.0) * (base[p] if p not in free else x0[p])
+                          for p in PARAMETERS)
+        if not row.any():
+            if rhs > 1e-12 * max(1.0, abs(c.rhs)):
+                raise StudyError(source, "constraints", f"{c.text!r} cannot hold with the fixed "
+                                                       "values")
+            continue
+        g.append(row)
+        h.append(rhs)
+    g, h = np.array(g).reshape(-1, k), np.array(h)
+    bounds = list(zip(zlo, zhi, strict=True))
+    feasible = linprog(np.zeros(k), A_ub=-g if len(h) else None, b_ub=-h if len(h) else None,
+                       bounds=bounds, method="highs")
+    if feasible.status != 0:
+        raise StudyError(source, "constraints", "infeasible: no point within X0 +- 2 dX "
+                         f"satisfies {', '.join(c.text for c in constraints)}")
+    cons = [{"type": "ineq", "fun": lambda z: g @ z - h, "jac": lambda z: g}] if len(h) else []
+
+    def sq(z):
+        r = m @ z + v
+        return float(r @ r), 2 * m.T @ r
+
+    z_start = np.asarray(feasible.x)
+    first = minimize(sq, z_start, jac=True, bounds=bounds, constraints=cons, method="SLSQP",
+                     options={"maxiter": 500, "ftol": 1e-16})
+    best = float(first.fun)
+    # among (near-)minimisers, the nearest the anchor in step units
+    za = np.array([((anchor or x0)[p] - x0[p]) / s for p, s in zip(free, scale, strict=True)])
+    slack = max(1e-14, 1e-9 * best)
+    second = minimize(lambda z: (float((z - za) @ (z - za)), 2 * (z - za)), first.x, jac=True,
+                      bounds=bounds,
+                      constraints=[*cons, {"type": "ineq",
+                                           "fun": lambda z: best + slack - sq(z)[0],
+                                           "jac": lambda z: -sq(z)[1]}],
+                      method="SLSQP", options={"maxiter": 500, "ftol": 1e-16})
+    z = second.x if second.success and sq(second.x)[0] <= best + 10 * slack else first.x
+    z = np.clip(z, zlo, zhi)
+    x = dict(base)
+    for p, value in zip(free, centre + scale * z, strict=True):
+        x[p] = float(value)
+    predicted = model.predict(x)
+    rank = int(np.linalg.matrix_rank(m)) if m.any() else 0
+    unique = rank == k
+    rel = max(abs(predicted[r] - target[r]) / abs(target[r]) for r in RESPONSES)
+    reachable = rel <= REACH_TOLERANCE
+    message = ("unique minimiser" if unique else
+               f"not unique: {k} free parameters, {rank} independent responses; took the "
+               "minimiser nearest X0 in step units")
+    return Estimate(x=x, predicted=predicted, objective=misfit(predicted, target, objective),
+                    unique=unique, reachable=reachable, message=message,
+                    bounds={p: [float(lo[i]), float(hi[i])] for i, p in enumerate(free)})
+
+
+def estimate_markdown(est: Estimate, x0: dict, free: list[str]) -> str:
+    lines = ["| parameter | X0 | bounds | estimate |", "|---|---:|---:|---:|"]
+    for p in PARAMETERS:
+        b = est.bounds.get(p)
+        bounds = f"[{b[0]:.4g}, {b[1]:.4g}]" if b else "fixed" if p not in free else ""
+        lines.append(f"| {p} | {x0[p]:.6g} | {bounds} | {est.x[p]:.6g} |")
+    lines += ["", f"Predicted: peak load {est.predicted['peak_load_kN']:.4g} kN, displacement "
+                  f"{est.predicted['peak_displacement_mm']:.4g} mm; objective "
+                  f"{est.objective:.3g}; {est.message}."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,206 @@
+"""The calibration report: report.md with its PNGs in one folder under runs/calibrations/."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .fit import RESPONSES, fit_markdown, plot_fit
+from .optimize import misfit
+from .specimen import load_packing
+from .study import PARAMETER_UNITS, PARAMETERS
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def load_curve(run_dir: str | None) -> np.ndarray:
+    if not run_dir or not (Path(run_dir) / "curve.csv").exists():
+        return np.empty((0, 5))
+    return np.loadtxt(Path(run_dir) / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
+
+
+def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> dict:
+    """Curve R^2 against the target curve and relative load errors (%) at given displacements
+    (the paper's Table 5), on the part of the target curve up to the simulated run's end."""
+    tgt = np.array(target_curve)
+    if len(curve) < 2 or len(tgt) < 2:
+        return {}
+    inside = tgt[:, 0] <= curve[-1, 0]
+    sim = np.interp(tgt[inside, 0], curve[:, 0], curve[:, 1])
+    obs = tgt[inside, 1]
+    ss_tot = float(np.sum((obs - obs.mean()) ** 2))
+    r2 = 1 - float(np.sum((obs - sim) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
+    errors = {}
+    for d in at_mm:
+        if d <= min(curve[-1, 0], tgt[-1, 0]):
+            o = float(np.interp(d, tgt[:, 0], tgt[:, 1]))
+            s = float(np.interp(d, curve[:, 0], curve[:, 1]))
+            errors[f"{d:g}"] = abs(s - o) / abs(o) * 100 if o else float("nan")
+    return {"curve_r2": r2, "relative_error_percent": errors}
+
+
+def _plot_curves(cal, path: Path) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for n, step in enumerate(cal.history):
+        c = load_curve(step.result.get("run_dir"))
+        if len(c):
+            style = {"initial": ("k", "-"), "jump": ("0.55", "--")}.get(step.kind,
+                                                                          (f"C{n % 10}", "-"))
+            ax.plot(c[:, 0], c[:, 1], color=style[0], ls=style[1], lw=1.2,
+                    label=f"{n}: {step.kind}")
+    t = cal.study.target
+    if t.curve:
+        tc = np.array(t.curve)
+        ax.plot(tc[:, 0], tc[:, 1], "k:", lw=2, label="target curve")
+    ax.plot([t.peak_displacement_mm], [t.peak_load_kN], "r*", ms=14, label="target peak")
+    ax.set_xlabel("platen displacement (mm)")
+    ax.set_ylabel("load (kN)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_history(cal, path: Path) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 3.4))
+    n = np.arange(len(cal.history))
+    for r, label in zip(RESPONSES, ("peak load", "displacement at peak"), strict=True):
+        ax.semilogy(n, [max(s.errors[r], 1e-3) for s in cal.history], "o-", label=label)
+    ax.axhline(cal.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
+    ax.set_xticks(n, [s.kind for s in cal.history], rotation=45, fontsize=7)
+    ax.set_ylabel("error against target (%)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_cracks(study, run_dir: str, path: Path, store_root: Path) -> dict:
+    """Specimen discs with the broken bonds over them: tensile blue, shear red (Fig. 13)."""
+    plt = _plt()
+    from matplotlib.collections import EllipseCollection
+
+    packing = load_packing(study.specimen, store_root)
+    cracks = np.loadtxt(Path(run_dir) / "cracks.csv", delimiter=",", skiprows=1, ndmin=2)
+    fig, ax = plt.subplots(figsize=(5.2, 5.2))
+    d = 2e3 * packing.r_m
+    ax.add_collection(EllipseCollection(d, d, np.zeros_like(d), offsets=packing.x_m * 1e3,
+                                        units="x", offset_transform=ax.transData,
+                                        facecolors="0.9", edgecolors="0.6", linewidths=0.3))
+    counts = {"tensile": 0, "shear": 0}
+    if cracks.size:
+        for mode, colour, name in ((0, "tab:blue", "tensile"), (1, "tab:red", "shear")):
+            sel = cracks[:, 3] == mode
+            counts[name] = int(sel.sum())
+            ax.plot(cracks[sel, 0], cracks[sel, 1], ".", color=colour, ms=5,
+                    label=f"{name} ({counts[name]})")
+    r = packing.disc_radius_m * 1e3
+    ax.axhline(packing.platen_top_m * 1e3, color="k", lw=2)
+    ax.axhline(packing.platen_bottom_m * 1e3, color="k", lw=2)
+    ax.set_xlim(-1.1 * r, 1.1 * r)
+    ax.set_ylim(-1.1 * r, 1.1 * r)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("broken bonds of the verified run", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return counts
+
+
+def write_report(cal, summary: dict, folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    study = cal.study
+    free = study.free()
+    _plot_curves(cal, folder / "curves.png")
+    _plot_history(cal, folder / "history.png")
+    centre, steps, fit, rows = cal.fits[0]
+    plot_fit(fit, free, folder / "fit.png")
+    best = cal.best()
+    cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
+    target = cal.target
+    lines = [f"# Calibration of `{study.name}`", "",
+             f"Target: peak load {target['peak_load_kN']} kN at "
+             f"{target['peak_displacement_mm']} mm; objective `{study.calibration.objective}`; "
+             f"tolerance {study.calibration.tolerance_percent} %.", "",
+             f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
+             f"load error {summary['error_percent']['load']:.2f} %, displacement error "
+             f"{summary['error_percent']['displacement']:.2f} %, after "
+             f"{summary['iterations']} iteration(s) and {summary['runs']} LAMMPS runs "
+             f"({summary['wall_s']:.0f} s wall).", "",
+             "## Estimate (the Table 4 analogue)", "",
+             "| parameter | unit | initial X0 | after jump | estimate |",
+             "|---|---|---:|---:|---:|"]
+    for p in PARAMETERS:
+        lines.append(f"| {p} | {PARAMETER_UNITS[p]} | {summary['jump']['from'][p]:.5g} | "
+                     f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} |")
+    lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
+              f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
+              f"| verified | {summary['verified']['peak_load_kN']:.4g} | "
+              f"{summary['verified']['peak_displacement_mm']:.4g} |",
+              f"| error (%) | {summary['error_percent']['load']:.2f} | "
+              f"{summary['error_percent']['displacement']:.2f} |", ""]
+    jump_runs = sum(1 for s in cal.history if s.kind == "jump")
+    lines += ["## The physics jump", "",
+              f"The run at X0 peaked at {cal.history[0].result['peak_load_kN']:.4g} kN, "
+              f"{cal.history[0].result['peak_displacement_mm']:.4g} mm. Scaling the strengths "
+              "by F*/F and E_c so that strength/E_c lands on d* moved X0 to the sweep centre "
+              f"above in {jump_runs} run(s):", "",
+              "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
+              "disp. err % |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for n, s in enumerate(cal.history):
+        lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
+                     f"{s.x['tau_c']:.4g} | {_fmt(s.result.get('peak_load_kN'))} | "
+                     f"{_fmt(s.result.get('peak_displacement_mm'))} | "
+                     f"{s.errors['peak_load_kN']:.2f} | {s.errors['peak_displacement_mm']:.2f} |")
+    lines += ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
+              fit_markdown(fit, free), "![regression](fit.png)", "",
+              "## Curves and history", "", "![curves](curves.png)", "",
+              "![history](history.png)", ""]
+    if study.target.curve:
+        cmp_best = curve_comparison(load_curve(best.result["run_dir"]), study.target.curve,
+                                    study.target.error_displacements_mm)
+        cmp_init = curve_comparison(load_curve(cal.history[0].result["run_dir"]),
+                                    study.target.curve, study.target.error_displacements_mm)
+        summary["curve"] = {"initial": cmp_init, "estimate": cmp_best}
+        lines += ["## Curve match (the Table 5 analogue)", "",
+                  f"Curve R^2: initial {cmp_init.get('curve_r2', float('nan')):.3f}, estimate "
+                  f"{cmp_best.get('curve_r2', float('nan')):.3f}.", "",
+                  "| displacement (mm) | initial error % | estimate error % |", "|---:|---:|---:|"]
+        for d in study.target.error_displacements_mm:
+            k = f"{d:g}"
+            lines.append(f"| {k} | {_fmt(cmp_init.get('relative_error_percent', {}).get(k))} | "
+                         f"{_fmt(cmp_best.get('relative_error_percent', {}).get(k))} |")
+        lines.append("")
+    lines += ["## Crack map of the verified run", "",
+              f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
+              f"their breaking sum), {cracks['shear']} in shear.", "", "![cracks](cracks.png)",
+              "", f"Verified run folder: `{best.result['run_dir']}`", ""]
+    (folder / "report.md").write_text("\n".join(lines))
+    summary = {**summary, "objective_check": misfit(summary["verified"], target,
+                                                     study.calibration.objective)}
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
+                                                    default=str))
+    with open(folder / "history.json", "w") as fh:
+        json.dump([{"kind": s.kind, "x": s.x, "errors": s.errors,
+                    "result": {k: s.result.get(k) for k in ("status", "peak_load_kN",
+                                                             "peak_displacement_mm", "run_dir")}}
+                   for s in cal.history], fh, indent=2)
+    return folder / "report.md"
+
+
+def _fmt(v) -> str:
+    return "-" if v is None else f"{v:.4g}"

@@ -1,0 +1,128 @@
+"""The one-at-a-time sweep: X0, X0 +- dX, X0 +- 2 dX per swept parameter, the others at X0.
+
+A sweep is a list of state points plus the table gathered from their run folders. Runs go to a
+local pool (threads: each run is already its own LAMMPS process) or to a Dask distributed
+scheduler. Every finished run lands in the store as it finishes, so an interrupted sweep that
+is run again computes only what is missing; a failed run is a row with its status.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .run import check_runnable, run_study
+from .specimen import load_packing
+from .store import Store, state_hash
+from .study import PARAMETERS, Study
+
+TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm", "wall_s",
+                 "run_dir"]
+
+
+def design(center: dict, steps: dict, swept: list[str]) -> list[dict]:
+    """The 4k+1 state points around `center` (the centre shared), in a fixed order."""
+    points = [dict(center)]
+    for p in swept:
+        for k in (-2, -1, 1, 2):
+            x = dict(center)
+            x[p] = center[p] + k * steps[p]
+            points.append(x)
+    return points
+
+
+def check_design(study: Study, points: list[dict], steps: dict) -> None:
+    from .study import StudyError
+    for x in points:
+        for p, v in x.items():
+            if p != "mu" and v <= 0 or p == "mu" and v < 0:
+                raise StudyError(study.path, f"steps.{p}", f"X0 - 2 dX reaches {v:g}, outside "
+                                 f"the physical range of {p}: use a smaller step")
+
+
+def run_point(study: Study, x: dict, store_root: str) -> dict:
+    """One state point (a picklable task for Dask)."""
+    return run_study(study.with_microparameters(**x), Store(store_root))
+
+
+def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,
+               scheduler: str | None = None, progress: bool = True,
+               label: str = "sweep") -> list[dict]:
+    """Run every point; results in the order of `points`."""
+    check_runnable(study)
+    load_packing(study.specimen, store.root)       # build the packing once, before the pool
+    results: list[dict | None] = [None] * len(points)
+    bar = tqdm(total=len(points), desc=label, unit="run", disable=not progress, leave=False)
+    if scheduler:
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
+
+        with Client(scheduler) as client:
+            futures = {client.submit(run_point, study, x, str(store.root), pure=False): i
+                       for i, x in enumerate(points)}
+            for fut in dask_completed(futures):
+                results[futures[fut]] = _safe_result(fut.result, points[futures[fut]])
+                bar.update()
+    else:
+        workers = workers or os.cpu_count() or 1
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_point, study, x, str(store.root)): i
+                       for i, x in enumerate(points)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = _safe_result(fut.result, points[futures[fut]])
+                bar.update()
+    bar.close()
+    return results
+
+
+def _safe_result(get, x: dict) -> dict:
+    try:
+        return get()
+    except Exception as exc:       # noqa: BLE001 - one broken point must not stop the others
+        return {"status": "failed", "reason": f"{type(exc).__name__}: {exc}",
+                "peak_load_kN": None, "peak_displacement_mm": None, "wall_s": None,
+                "run_dir": None, "microparameters": x, "cached": False}
+
+
+def table_rows(points: list[dict], results: list[dict]) -> list[dict]:
+    rows = []
+    for x, r in zip(points, results, strict=True):
+        rows.append({**x, "status": r["status"], "peak_load_kN": r.get("peak_load_kN"),
+                     "peak_displacement_mm": r.get("peak_displacement_mm"),
+                     "wall_s": r.get("wall_s"), "run_dir": r.get("run_dir")})
+    return rows
+
+
+def write_table(path: Path, rows: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in TABLE_COLUMNS})
+    os.replace(tmp, path)
+
+
+def sweep_folder(study: Study, store: Store, center: dict, steps: dict) -> Path:
+    key = state_hash({"name": study.name, "center": center, "steps": steps,
+                      "swept": study.swept()})
+    return store.root / "sweeps" / f"{study.name}-{key[:10]}"
+
+
+def sweep(study: Study, store: Store, *, workers: int | None = None,
+          scheduler: str | None = None, progress: bool = True) -> tuple[Path, list[dict]]:
+    """The study's sweep around its initial values; returns (table path, rows)."""
+    center = study.initial.as_dict()
+    points = design(center, study.steps, study.swept())
+    check_design(study, points, study.steps)
+    results = run_points(study, points, store, workers=workers, scheduler=scheduler,
+                         progress=progress)
+    rows = table_rows(points, results)
+    path = sweep_folder(study, store, center, study.steps) / "sweep.csv"
+    write_table(path, rows)
+    return path, rows

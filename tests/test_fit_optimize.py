@@ -1,0 +1,164 @@
+"""The paper's own numbers through fit and optimize (pure functions: no LAMMPS)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pycal.fit import fit_table
+from pycal.optimize import LinearModel, solve
+from pycal.study import PARAMETERS, StudyError, parse_constraint
+from pycal.sweep import design
+
+from .conftest import pycal
+
+_TABLES = Path(__file__).resolve().parents[2] / "shared" / "reference" / "paper-tables.yaml"
+TABLES = yaml.safe_load(_TABLES.read_text()) if _TABLES.exists() else None
+# The paper's Table 2, Table 3 / eqs. 8-9 and derived targets (also in shared/reference).
+X0 = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 200.0, "tau_c": 300.0}
+A = {"E_c": -0.778, "kn_ks": 0.0, "mu": 6.276, "sigma_c": 0.105, "tau_c": 0.0164}
+B = {"E_c": -0.065, "kn_ks": 0.08, "mu": 0.0, "sigma_c": 0.0016, "tau_c": 0.0}
+A0, B0 = 3.41, 0.657
+TARGET = {"peak_load_kN": 27.29, "peak_displacement_mm": 0.634}
+# The paper prints no steps; dtau_c = 50 is suggested by its text. With tau_c - sigma_c >= 100
+# active, eq. 9 needs kn_ks near 1.7 to reach 0.634 mm (the paper's own estimate breaks the
+# constraint), so kn_ks gets a step of 0.5 here.
+STEPS = {"E_c": 2.0, "kn_ks": 0.5, "mu": 0.1, "sigma_c": 20.0, "tau_c": 50.0}
+
+
+def paper_rows():
+    rows = []
+    for x in design(X0, STEPS, list(PARAMETERS)):
+        rows.append({**x, "peak_load_kN": A0 + sum(A[p] * x[p] for p in PARAMETERS),
+                     "peak_displacement_mm": B0 + sum(B[p] * x[p] for p in PARAMETERS)})
+    return rows
+
+
+def test_reference_numbers_are_the_papers():
+    if TABLES is None:
+        pytest.skip("shared/reference not beside this checkout")
+    assert TABLES["regression"]["F_max"]["coef"] == A and TABLES["initial"] == X0
+    assert TABLES["regression"]["d_max"]["coef"] == B
+
+
+def test_fit_recovers_table_3_and_the_constants():
+    fit = fit_table(paper_rows(), X0, list(PARAMETERS), 0.7)
+    for p in PARAMETERS:
+        # exact data: the least-squares slope is exact to round-off
+        assert fit.coefficients["peak_load_kN"][p] == pytest.approx(A[p], abs=1e-9)
+        assert fit.coefficients["peak_displacement_mm"][p] == pytest.approx(B[p], abs=1e-9)
+    assert fit.intercepts["peak_load_kN"] == pytest.approx(A0, abs=1e-9)
+    assert fit.intercepts["peak_displacement_mm"] == pytest.approx(B0, abs=1e-9)
+    # a flat response (kn_ks on the load) has R^2 = 0, not a crash
+    assert fit.r2["peak_load_kN"]["kn_ks"] == 0.0
+
+
+def test_r2_rule_zeroes_a_noisy_slope():
+    rows = paper_rows()
+    noise = [0.0, 3.0, -3.0, 3.0, -3.0]           # large alternating noise on one parameter
+    sel = [r for r in rows if all(r[q] == X0[q] for q in PARAMETERS if q != "tau_c")]
+    for r, n in zip(sorted(sel, key=lambda r: r["tau_c"]), noise, strict=True):
+        r["peak_load_kN"] += n
+    fit = fit_table(rows, X0, list(PARAMETERS), 0.7)
+    assert fit.r2["peak_load_kN"]["tau_c"] < 0.7
+    assert fit.coefficients["peak_load_kN"]["tau_c"] == 0.0
+
+
+def test_optimize_reproduces_the_targets_within_bounds_and_constraint():
+    model = LinearModel({"peak_load_kN": A0, "peak_displacement_mm": B0},
+                        {"peak_load_kN": A, "peak_displacement_mm": B})
+    constraint = parse_constraint("tau_c - sigma_c >= 100")
+    for objective in ("relative", "paper"):
+        est = solve(model, X0, STEPS, ["E_c", "kn_ks", "sigma_c", "tau_c"], {"mu": 1.24},
+                    (constraint,), TARGET, objective)
+        assert est.x["mu"] == 1.24
+        assert est.x["tau_c"] - est.x["sigma_c"] >= 100 - 1e-6
+        for p in ("E_c", "kn_ks", "sigma_c", "tau_c"):
+            assert X0[p] - 2 * STEPS[p] - 1e-9 <= est.x[p] <= X0[p] + 2 * STEPS[p] + 1e-9
+        # SLSQP on a linear model: the targets are met to 1e-6 relative
+        for r in TARGET:
+            assert est.predicted[r] == pytest.approx(TARGET[r], rel=1e-6)
+        assert not est.unique and est.reachable
+
+
+def test_nearest_rule_picks_the_minimum_norm_solution():
+    """With no active bound or constraint, the minimiser nearest X0 in step units is the
+    minimum-norm solution of the scaled linear system: the pseudo-inverse's."""
+    import numpy as np
+
+    free = ["E_c", "kn_ks", "sigma_c", "tau_c"]
+    wide = {p: 4 * v for p, v in STEPS.items()}          # keep the bounds inactive
+    model = LinearModel({"peak_load_kN": A0, "peak_displacement_mm": B0},
+                        {"peak_load_kN": A, "peak_displacement_mm": B})
+    est = solve(model, X0, wide, free, {"mu": 1.24}, (), TARGET)
+    base = {**X0, "mu": 1.24}
+    w = np.array([1 / TARGET[r] for r in TARGET])
+    m = w[:, None] * np.array([[A[p] * wide[p] for p in free], [B[p] * wide[p] for p in free]])
+    pred = model.predict(base)
+    v = w * np.array([pred[r] - TARGET[r] for r in TARGET])
+    z = -np.linalg.pinv(m) @ v
+    assert np.all(np.abs(z) < 2)                           # inside the bounds indeed
+    for p, zp in zip(free, z, strict=True):
+        # SLSQP's tolerance on the second stage: 1e-6 of a step
+        assert est.x[p] == pytest.approx(X0[p] + wide[p] * zp, abs=1e-6 * wide[p])
+
+
+def test_infeasible_constraints_are_an_error():
+    model = LinearModel({"peak_load_kN": A0, "peak_displacement_mm": B0},
+                        {"peak_load_kN": A, "peak_displacement_mm": B})
+    with pytest.raises(StudyError, match="infeasible"):
+        solve(model, X0, STEPS, ["E_c", "kn_ks", "sigma_c", "tau_c"], {"mu": 1.24},
+              (parse_constraint("tau_c - sigma_c >= 500"),), TARGET)
+
+
+def _write_paper_study(tmp_path, constraint="tau_c - sigma_c >= 100", load=27.29):
+    results = tmp_path / "paper.csv"
+    with open(results, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=[*PARAMETERS, "peak_load_kN", "peak_displacement_mm"])
+        w.writeheader()
+        w.writerows(paper_rows())
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({
+        "name": "paper", "initial": X0, "steps": STEPS, "fixed": {"mu": 1.24},
+        "constraints": [constraint],
+        "target": {"peak_load_kN": load, "peak_displacement_mm": 0.634}}))
+    return study, results
+
+
+def test_cli_fit_and_optimize_without_lammps(tmp_path):
+    study, results = _write_paper_study(tmp_path)
+    proc = pycal("fit", study, "--results", results, "--json")
+    assert proc.returncode == 0, proc.stderr
+    fit = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert fit["coefficients"]["peak_load_kN"]["E_c"] == pytest.approx(-0.778, abs=1e-9)
+    assert fit["intercepts"]["peak_displacement_mm"] == pytest.approx(0.657, abs=1e-9)
+    proc = pycal("optimize", study, "--fit", tmp_path / "fit" / "fit.json", "--json")
+    assert proc.returncode == 0, proc.stderr
+    est = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert est["unique"] is False
+    assert est["predicted"]["peak_load_kN"] == pytest.approx(27.29, rel=1e-6)
+    assert set(est["estimate"]) == set(PARAMETERS)
+
+
+@pytest.mark.parametrize("constraint, load, fault", [
+    ("tau_c - sigma_c >= 500", 27.29, "infeasible"),
+    ("tau_c - sigma_c >= 100", 90.0, "out of reach"),
+    ("tau_c * sigma_c >= 100", 27.29, "not linear"),
+    ("tau_c - sigam_c >= 100", 27.29, "unknown parameter"),
+])
+def test_cli_optimize_bad_input_exits_2(tmp_path, constraint, load, fault):
+    study, results = _write_paper_study(tmp_path, constraint, load)
+    proc = pycal("fit", study, "--results", results) if "sigam" not in constraint else None
+    if proc is not None and proc.returncode != 0:
+        assert proc.returncode == 2 and fault in proc.stderr
+        return
+    if proc is not None:
+        proc = pycal("optimize", study, "--fit", tmp_path / "fit" / "fit.json")
+    else:
+        proc = pycal("optimize", study, "--fit", tmp_path / "missing.json")
+    assert proc.returncode == 2
+    assert fault in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
