@@ -2,13 +2,16 @@
 
 1. Jump (the paper lacks it): peak load grows about in proportion to the bond strengths and
    the displacement at peak about as strength / E_c. From the run at X0, scale sigma_c and tau_c
-   by F*/F and E_c so that d lands on d* (one to three runs), set fixed parameters to their
-   fixed values, and scale the steps of the rescaled parameters with them (relative steps kept).
+   by s and E_c by e, solving those laws for the target (a Newton step in log space); after each
+   jump run the 2x2 log-Jacobian is corrected by Broyden's update, for up to three runs or until
+   both errors are below 5 %. Fixed parameters take their fixed values; the steps of the rescaled
+   parameters scale with them (relative steps kept).
 2. Sweep the free parameters one at a time around the jump point; fit; solve for the estimate
    nearest the jump point in step units; run it (verification).
 3. While the verified errors exceed the tolerance and iterations remain: correct the fitted
    coefficients with the secant (Broyden) update from the last verification run, re-solve near
-   the current estimate and run it (one run per iteration); if that fails to reduce the error,
+   the current estimate, in a box of +- 2 steps round it, and run it (one run per iteration); if
+   that fails to reduce the error,
    sweep again around the best estimate with half the steps (stored runs are reused).
 """
 
@@ -26,8 +29,8 @@ from .store import Store
 from .study import PARAMETERS, Study, StudyError
 from .sweep import check_design, design, run_points, table_rows
 
-JUMP_RUNS = 3             # at most: the run at X0 plus two rescaled runs
-JUMP_GOOD_ENOUGH = 0.10   # stop jumping once both errors are below 10 %
+JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
+JUMP_GOOD_ENOUGH = 0.05   # stop jumping once both errors are below 5 %
 
 
 @dataclass
@@ -83,16 +86,31 @@ def _project(x: dict, study: Study, keep: tuple[str, ...]) -> dict:
     return full(out.x)
 
 
-def jump(study: Study, x0: dict, result: dict, target: dict) -> dict:
-    """Rescale strengths to the target load and E_c to the target displacement."""
-    s = target["peak_load_kN"] / result["peak_load_kN"]
-    e = result["peak_displacement_mm"] * s / target["peak_displacement_mm"]
-    x = dict(x0)
-    x["sigma_c"] *= s
-    x["tau_c"] *= s
-    x["E_c"] *= e
-    x.update(study.fixed)
-    return _project(x, study, keep=("sigma_c", "E_c"))
+# d(log F, log d) / d(log s, log e) for strengths scaled by s and E_c by e: the physics laws
+# F ~ strength, d ~ strength / E_c. Broyden-updated from each jump run.
+JUMP_JACOBIAN = np.array([[1.0, 0.0], [1.0, -1.0]])
+
+
+def jump(study: Study, x: dict, result: dict, target: dict, jacobian: np.ndarray) -> dict:
+    """One quasi-Newton step in log space from `x` toward the target (strengths, E_c)."""
+    miss = np.log([target["peak_load_kN"] / result["peak_load_kN"],
+                   target["peak_displacement_mm"] / result["peak_displacement_mm"]])
+    log_s, log_e = np.linalg.solve(jacobian, miss)
+    new = dict(x)
+    new["sigma_c"] *= float(np.exp(log_s))
+    new["tau_c"] *= float(np.exp(log_s))
+    new["E_c"] *= float(np.exp(log_e))
+    new.update(study.fixed)
+    return _project(new, study, keep=("sigma_c", "E_c"))
+
+
+def _jump_update(jacobian: np.ndarray, before: Step, after: Step) -> np.ndarray:
+    du = np.log([after.x["sigma_c"] / before.x["sigma_c"], after.x["E_c"] / before.x["E_c"]])
+    dw = np.log(after.response / before.response)
+    if du @ du <= 0:
+        return jacobian
+    updated = jacobian + np.outer(dw - jacobian @ du, du) / (du @ du)
+    return updated if abs(np.linalg.det(updated)) > 1e-3 else jacobian
 
 
 class Calibration:
@@ -154,14 +172,17 @@ class Calibration:
         if current.result["status"] != "ok":
             raise RuntimeError(f"the run at the initial values ended {current.result['status']}"
                                f": {current.result.get('reason', '')}")
+        jacobian = JUMP_JACOBIAN.copy()
         for _ in range(JUMP_RUNS - 1):
             if _worst(current.errors) < JUMP_GOOD_ENOUGH * 100 and current.kind != "initial":
                 break
-            x = jump(study, current.x, current.result, self.target)
-            nxt = self._run("jump", x)
+            nxt = self._run("jump", jump(study, current.x, current.result, self.target,
+                                         jacobian))
             if nxt.result["status"] != "ok":
                 break
-            current = nxt
+            jacobian = _jump_update(jacobian, current, nxt)
+            if _worst(nxt.errors) < _worst(current.errors) or current.kind == "initial":
+                current = nxt
         centre = dict(current.x)
         centre_steps = dict(steps)
         for p in ("E_c", "sigma_c", "tau_c"):
@@ -192,7 +213,7 @@ class Calibration:
                     jz += np.outer(dy - jz @ dz, dz) / (dz @ dz)
                     jac = jz / scale
             model = _secant_model(jac, best, free)
-            est = self._solve(model, centre, centre_steps, best.x)
+            est = self._solve(model, best.x, centre_steps, best.x)   # a box round the best
             trial = self._run("secant", est.x)
             anchor = best
             if _worst(trial.errors) < _worst(best.errors):

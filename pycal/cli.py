@@ -183,6 +183,18 @@ def cmd_calibrate(args) -> int:
     return 0 if summary["converged"] else 1
 
 
+def cmd_bench(args) -> int:
+    from .bench import bench
+    from .store import Store
+
+    study = load_study(args.study, args.overrides)
+    folder = bench(study, Store(), quick=args.quick, workers=args.workers)
+    print((folder / "bench.md").read_text())
+    print(f"tables and plot: {folder / 'bench.md'}, {folder / 'bench.csv'}, "
+          f"{folder / 'bench.png'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pycal", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -209,6 +221,12 @@ def build_parser() -> argparse.ArgumentParser:
                            help="iterations after the first estimate (default: study's)")
             p.add_argument("--json", action="store_true")
         p.set_defaults(func=func)
+    p = sub.add_parser("bench", help="wall time against peak error for the numerical knobs")
+    p.add_argument("study")
+    _add_set(p)
+    p.add_argument("--quick", action="store_true", help="a reduced grid (the small disc)")
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=cmd_bench)
     p = sub.add_parser("fit", help="linear response coefficients from a sweep table")
     p.add_argument("study")
     p.add_argument("--results", help="a results CSV from any simulator (same columns)")

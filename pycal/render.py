@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import re
 from dataclasses import asdict
 from pathlib import Path
@@ -20,7 +21,7 @@ from . import __version__
 from .specimen import Packing, bond_types, specimen_hash
 from .study import Study
 
-TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+SHIPPED_TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 DECK_NAME = "in.brazilian"
 DATA_NAME = "specimen.data"
 SAFE_TEXT = re.compile(r"^[A-Za-z0-9_.-]*$")
@@ -52,17 +53,23 @@ def _finalize(value):
                     "safe names may appear")
 
 
-def environment(folder: Path = TEMPLATES) -> SandboxedEnvironment:
-    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(folder)),
+def templates_dir() -> Path:
+    """The template folder: `templates/` of this checkout, or $PYCAL_TEMPLATES (its hash is
+    part of every run key, so runs from other templates never mix)."""
+    return Path(os.environ.get("PYCAL_TEMPLATES", SHIPPED_TEMPLATES))
+
+
+def environment(folder: Path | None = None) -> SandboxedEnvironment:
+    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(folder or templates_dir())),
                                undefined=jinja2.StrictUndefined, autoescape=False,
                                keep_trailing_newline=True, finalize=_finalize)
     env.filters["num"] = num
     return env
 
 
-def template_hash(folder: Path = TEMPLATES) -> str:
+def template_hash(folder: Path | None = None) -> str:
     h = hashlib.sha256()
-    for path in sorted(folder.glob("*.j2")):
+    for path in sorted((folder or templates_dir()).glob("*.j2")):
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()[:16]
 

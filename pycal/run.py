@@ -117,8 +117,7 @@ def read_curve(folder: Path) -> np.ndarray:
 def _log_facts(folder: Path) -> dict:
     text = (folder / "log.lammps").read_text(errors="replace") if (
         folder / "log.lammps").exists() else ""
-    facts = {"steps": 0, "timeout": "Wall time limit reached" in text or
-             "timer timeout" in text.lower() and "reached" in text.lower()}
+    facts = {"steps": 0, "timeout": "Wall time limit reached" in text}
     dt = re.findall(r"^timestep\s+([\d.eE+-]+)\s*$", text, re.M)
     if dt:
         facts["timestep_s"] = float(dt[-1])

@@ -58,7 +58,8 @@ class Numerics:
     contact_restitution: float = 0.5  # restitution of unbonded contacts (tsuji damping)
     bond_types: int = 16              # bond geometry bins (bond_coeff is per bond type)
     output_every: int = 100           # steps between curve samples and halt checks
-    wall_limit_s: float = 1800.0      # a run past this wall time ends with status timeout
+    wall_limit_s: float = 1800.0      # a run past this wall time ends with status timeout (>= 1 s:
+                                      # LAMMPS's timer counts whole seconds)
     max_particles: int = 20000        # refuse specimens larger than this
 
 
@@ -182,7 +183,7 @@ _SECTION_RULES = {
         "bond_damping": dict(nonnegative=True, hi=1.0),
         "contact_restitution": dict(lo=0, hi=1, open_lo=True),
         "bond_types": dict(integer=True, lo=1), "output_every": dict(integer=True, lo=1),
-        "wall_limit_s": dict(positive=True), "max_particles": dict(integer=True, lo=2)}),
+        "wall_limit_s": dict(lo=1.0), "max_particles": dict(integer=True, lo=2)}),
 }
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
                     "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),

@@ -39,44 +39,53 @@ def check_design(study: Study, points: list[dict], steps: dict) -> None:
     from .study import StudyError
     for x in points:
         for p, v in x.items():
-            if p != "mu" and v <= 0 or p == "mu" and v < 0:
+            if (p != "mu" and v <= 0) or (p == "mu" and v < 0):
                 raise StudyError(study.path, f"steps.{p}", f"X0 - 2 dX reaches {v:g}, outside "
                                  f"the physical range of {p}: use a smaller step")
 
 
-def run_point(study: Study, x: dict, store_root: str) -> dict:
-    """One state point (a picklable task for Dask)."""
-    return run_study(study.with_microparameters(**x), Store(store_root))
+def run_one(study: Study, store_root: str) -> dict:
+    """One run (a picklable task for Dask)."""
+    return run_study(study, Store(store_root))
 
 
-def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,
-               scheduler: str | None = None, progress: bool = True,
-               label: str = "sweep") -> list[dict]:
-    """Run every point; results in the order of `points`."""
-    check_runnable(study)
-    load_packing(study.specimen, store.root)       # build the packing once, before the pool
-    results: list[dict | None] = [None] * len(points)
-    bar = tqdm(total=len(points), desc=label, unit="run", disable=not progress, leave=False)
+def run_studies(studies: list[Study], store: Store, *, workers: int | None = None,
+                scheduler: str | None = None, progress: bool = True,
+                label: str = "runs") -> list[dict]:
+    """Run every study at its initial values; results in the order given."""
+    for spec in {s.specimen for s in studies}:     # build each packing once, before the pool
+        load_packing(spec, store.root)
+    results: list[dict | None] = [None] * len(studies)
+    bar = tqdm(total=len(studies), desc=label, unit="run", disable=not progress, leave=False)
     if scheduler:
         from dask.distributed import Client
         from dask.distributed import as_completed as dask_completed
 
         with Client(scheduler) as client:
-            futures = {client.submit(run_point, study, x, str(store.root), pure=False): i
-                       for i, x in enumerate(points)}
+            futures = {client.submit(run_one, s, str(store.root), pure=False): i
+                       for i, s in enumerate(studies)}
             for fut in dask_completed(futures):
-                results[futures[fut]] = _safe_result(fut.result, points[futures[fut]])
+                i = futures[fut]
+                results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
                 bar.update()
     else:
-        workers = workers or os.cpu_count() or 1
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_point, study, x, str(store.root)): i
-                       for i, x in enumerate(points)}
+        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+            futures = {pool.submit(run_one, s, str(store.root)): i for i, s in enumerate(studies)}
             for fut in as_completed(futures):
-                results[futures[fut]] = _safe_result(fut.result, points[futures[fut]])
+                i = futures[fut]
+                results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
                 bar.update()
     bar.close()
     return results
+
+
+def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,
+               scheduler: str | None = None, progress: bool = True,
+               label: str = "sweep") -> list[dict]:
+    """Run the study at every point of microparameters; results in the order of `points`."""
+    check_runnable(study)
+    return run_studies([study.with_microparameters(**x) for x in points], store,
+                       workers=workers, scheduler=scheduler, progress=progress, label=label)
 
 
 def _safe_result(get, x: dict) -> dict:

@@ -1,0 +1,208 @@
+"""Faults and the run store: nothing lost, nothing half-written taken for finished."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pycal import run as run_module
+from pycal.render import SHIPPED_TEMPLATES
+from pycal.run import run_key, run_study
+from pycal.store import Store
+from pycal.study import load_study
+from pycal.sweep import design, run_points, table_rows
+
+from .conftest import ROOT, SMALL, pycal
+
+SLOW = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 30.0, "tau_c": 45.0}
+
+
+def _slow_study(tmp_path, speed=0.05, name="faults"):
+    """The small disc loaded 4x slower (runs of ~4 s, long enough to be killed mid-run)."""
+    raw = yaml.safe_load(SMALL.read_text())
+    raw["name"] = name
+    raw["loading"]["platen_speed_m_s"] = speed
+    raw["steps"] = {"sigma_c": 5.0}
+    path = tmp_path / name / "study.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def _runs(root: Path) -> dict:
+    """Finished runs in a store: key -> result.json mtime."""
+    return {p.name: (p / "result.json").stat().st_mtime_ns for p in root.iterdir()
+            if p.is_dir() and (p / "result.json").exists()}
+
+
+def _unfinished(root: Path) -> list:
+    skip = {".tmp", "specimens", "sweeps", "calibrations", "bench"}
+    return [p for p in root.iterdir() if p.is_dir() and p.name not in skip
+            and not (p / "result.json").exists()]
+
+
+def test_lammps_error_mid_run_is_failed_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    broken = tmp_path / "templates"
+    shutil.copytree(SHIPPED_TEMPLATES, broken)
+    deck = broken / "in.brazilian.j2"
+    text = deck.read_text()
+    last_run = text.rindex("\nrun ")
+    deck.write_text(text[:last_run] + '\nrun 300\nif "${sigma_c} > 34" then '
+                    '"this_is_not_a_lammps_command"' + text[last_run:])
+    monkeypatch.setenv("PYCAL_TEMPLATES", str(broken))
+    study = load_study(SMALL)
+    points = design(study.initial.as_dict(), {"sigma_c": 5.0}, ["sigma_c"])
+    rows = table_rows(points, run_points(study, points, Store(tmp_path / "runs"), workers=2,
+                                         progress=False))
+    status = {r["sigma_c"]: r["status"] for r in rows}
+    assert status == {30.0: "ok", 20.0: "ok", 25.0: "ok", 35.0: "failed", 40.0: "failed"}
+    failed = json.loads((Path(rows[3]["run_dir"]) / "result.json").read_text())
+    assert "this_is_not_a_lammps_command" in failed["reason"]
+    assert "last lines of log.lammps" in failed["reason"]
+
+
+def _kill_first_worker(store_root: Path, killed: list, stop: threading.Event):
+    while not stop.is_set():
+        for pid in os.listdir("/proc"):
+            if not pid.isdigit():
+                continue
+            try:
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"pycal.worker" in cmd and any(str(store_root).encode() in c for c in cmd):
+                time.sleep(0.5)                       # well into the run
+                os.kill(int(pid), signal.SIGKILL)
+                killed.append(pid)
+                return
+        time.sleep(0.05)
+
+
+def test_worker_killed_mid_run_is_reported_and_recomputed(tmp_path):
+    study = load_study(_slow_study(tmp_path))
+    store = Store(tmp_path / "runs")
+    points = design(study.initial.as_dict(), study.steps, ["sigma_c"])
+    killed, stop = [], threading.Event()
+    killer = threading.Thread(target=_kill_first_worker, args=(store.root, killed, stop))
+    killer.start()
+    results = run_points(study, points, store, workers=2, progress=False)
+    stop.set()
+    killer.join()
+    assert len(killed) == 1
+    statuses = [r["status"] for r in results]
+    assert statuses.count("failed") == 1 and statuses.count("ok") == len(points) - 1
+    dead = results[statuses.index("failed")]
+    assert "signal 9" in dead["reason"] and dead["run_dir"] is None
+    again = run_points(study, points, store, workers=2, progress=False)
+    assert [r["status"] for r in again] == ["ok"] * len(points)
+    assert sum(not r["cached"] for r in again) == 1      # only the killed run is recomputed
+
+
+def test_driver_killed_mid_sweep_resumes_without_loss(tmp_path, store_root):
+    path = _slow_study(tmp_path, name="resume")
+    root = tmp_path / "runs"
+    env = {**os.environ, "PYCAL_RUNS": str(root)}
+    proc = subprocess.Popen([sys.executable, "-m", "pycal.cli", "sweep", str(path), "--workers",
+                             "1"], cwd=ROOT, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and not (root.exists() and len(_runs(root)) >= 1):
+        time.sleep(0.1)
+    time.sleep(1.0)                                  # the second run is now half-done
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = _runs(root)
+    assert 1 <= len(before) < 5
+    assert not _unfinished(root)                     # nothing half-written in the store
+    done = subprocess.run([sys.executable, "-m", "pycal.cli", "sweep", str(path)], cwd=ROOT,
+                          env=env, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    after = _runs(root)
+    assert len(after) == 5
+    for key, mtime in before.items():                # finished runs were kept, not redone
+        assert after[key] == mtime
+
+
+def test_two_sweeps_on_one_store_at_once(tmp_path):
+    path = _slow_study(tmp_path, speed=0.2, name="twins")
+    root = tmp_path / "runs"
+    env = {**os.environ, "PYCAL_RUNS": str(root)}
+    procs = [subprocess.Popen([sys.executable, "-m", "pycal.cli", "sweep", str(path),
+                               "--workers", "1"], cwd=ROOT, env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outs = [p.communicate(timeout=900) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs
+    runs = _runs(root)
+    assert len(runs) == 5 and not _unfinished(root)
+    for key in runs:
+        json.loads((root / key / "result.json").read_text())     # every result readable
+    table = next((root / "sweeps").glob("twins-*/sweep.csv")).read_text()
+    assert table.count("\n") == 6 and ",ok," in table
+
+
+def test_wall_clock_limit_gives_timeout_and_stores_nothing(tmp_path, store_root):
+    path = _slow_study(tmp_path, speed=0.01, name="slow")       # a ~20 s run
+    before = _runs(store_root) if store_root.exists() else {}
+    proc = pycal("run", path, "--json", "--set", "numerics.wall_limit_s=1")
+    assert proc.returncode == 1
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["status"] == "timeout" and result["run_dir"] is None
+    assert result["wall_s"] < 15
+    assert _runs(store_root) == before
+
+
+def test_half_written_run_folder_is_not_taken_for_finished(tmp_path, small_study):
+    store = Store(tmp_path)
+    stale = store.path(run_key(small_study))
+    stale.mkdir(parents=True)
+    (stale / "curve.csv").write_text("half a curve")
+    result = run_study(small_study, store)
+    assert not result["cached"] and result["status"] == "ok"
+    assert json.loads((stale / "result.json").read_text())["key"] == result["key"]
+
+
+# ---- reproducibility: the same state gives the same key; any change gives another -------------
+
+def test_run_key_changes_with_every_field_family(small_study, tmp_path, monkeypatch):
+    base = run_key(small_study)
+    assert run_key(load_study(SMALL)) == base                       # same study, same key
+    changed = {
+        "specimen": replace(small_study, specimen=replace(small_study.specimen, seed=7)),
+        "microparameters": small_study.with_microparameters(sigma_c=31.0),
+        "numerics": replace(small_study, numerics=replace(small_study.numerics,
+                                                          timestep_factor=0.15)),
+        "loading": replace(small_study, loading=replace(small_study.loading,
+                                                        platen_speed_m_s=0.1)),
+    }
+    keys = {family: run_key(s) for family, s in changed.items()}
+    templates = tmp_path / "templates"
+    shutil.copytree(SHIPPED_TEMPLATES, templates)
+    (templates / "in.brazilian.j2").write_text((templates / "in.brazilian.j2").read_text()
+                                               + "# a changed template\n")
+    monkeypatch.setenv("PYCAL_TEMPLATES", str(templates))
+    keys["template"] = run_key(small_study)
+    monkeypatch.delenv("PYCAL_TEMPLATES")
+    monkeypatch.setattr(run_module, "lammps_info", lambda: {"version": 20990101,
+                                                            "package": "other"})
+    keys["lammps version"] = run_key(small_study)
+    assert base not in keys.values()
+    assert len(set(keys.values())) == len(keys)
+
+
+@pytest.mark.parametrize("limit_field", ["wall_limit_s", "max_particles"])
+def test_limits_do_not_change_the_key(small_study, limit_field):
+    bigger = replace(small_study, numerics=replace(small_study.numerics, **{
+        limit_field: getattr(small_study.numerics, limit_field) * 2}))
+    assert run_key(bigger) == run_key(small_study)

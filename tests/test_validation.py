@@ -1,0 +1,206 @@
+"""Bad input, catalogued: exit code 2, one line naming the file, the key and the fault, and
+nothing written under runs/. Also: no user text reaches a deck or a shell."""
+
+from __future__ import annotations
+
+import copy
+import os
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from .conftest import SMALL, pycal
+
+BASE = yaml.safe_load(SMALL.read_text())
+
+
+def _snapshot(root: Path) -> set:
+    return {str(p.relative_to(root)) for p in root.rglob("*")} if root.exists() else set()
+
+
+def _study(tmp_path, mutate=None, text=None, folder="bad") -> Path:
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if text is None:
+        raw = copy.deepcopy(BASE)
+        raw.update(steps={"sigma_c": 5.0},
+                   target={"peak_load_kN": 4.0, "peak_displacement_mm": 0.15})
+        if mutate:
+            mutate(raw)
+        text = yaml.safe_dump(raw)
+    path.write_text(text)
+    return path
+
+
+def _refused(store_root, args, *expect):
+    before = _snapshot(store_root)
+    proc = pycal(*args)
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    for word in expect:
+        assert word in lines[0], (word, lines[0])
+    assert _snapshot(store_root) == before, "bad input wrote under runs/"
+    return lines[0]
+
+
+def _set(path_keys, value):
+    def mutate(raw):
+        node = raw
+        for k in path_keys[:-1]:
+            node = node.setdefault(k, {})
+        node[path_keys[-1]] = value
+    return mutate
+
+
+def _drop(path_keys):
+    def mutate(raw):
+        node = raw
+        for k in path_keys[:-1]:
+            node = node[k]
+        del node[path_keys[-1]]
+    return mutate
+
+
+CASES = {
+    "missing required key": (_drop(["initial", "sigma_c"]), "initial.sigma_c", "missing"),
+    "unknown key (typo)": (_set(["initial", "sigam_c"], 30.0), "initial.sigam_c", "unknown"),
+    "unknown top-level key": (_set(["numerix"], {}), "numerix", "unknown"),
+    "wrong type": (_set(["initial", "E_c"], "nine"), "initial.E_c", "number"),
+    "NaN": (_set(["initial", "E_c"], float("nan")), "initial.E_c", "finite"),
+    "infinity": (_set(["loading", "platen_speed_m_s"], float("inf")),
+                 "loading.platen_speed_m_s", "finite"),
+    "zero where positive": (_set(["initial", "sigma_c"], 0.0), "initial.sigma_c", "positive"),
+    "negative where positive": (_set(["specimen", "thickness_mm"], -5.0),
+                                "specimen.thickness_mm", "positive"),
+    "radius range backwards": (lambda r: r["specimen"].update(radius_min_mm=1.5,
+                                                               radius_max_mm=0.75),
+                               "specimen.radius_min_mm", "backwards"),
+    "porosity 0": (_set(["specimen", "porosity"], 0.0), "specimen.porosity", "above 0"),
+    "porosity above 1": (_set(["specimen", "porosity"], 1.2), "specimen.porosity", "below 1"),
+    "step of zero": (_set(["steps", "sigma_c"], 0.0), "steps.sigma_c", "zero"),
+    "fixed and stepped": (_set(["fixed", "sigma_c"], 30.0), "fixed.sigma_c", "step"),
+    "constraint with unknown parameter": (_set(["constraints"], ["tau_c - sigam_c >= 1"]),
+                                          "constraints[0]", "unknown parameter"),
+    "constraint not linear": (_set(["constraints"], ["tau_c * sigma_c >= 1"]),
+                              "constraints[0]", "not linear"),
+    "constraint without comparison": (_set(["constraints"], ["tau_c - sigma_c"]),
+                                      "constraints[0]", ">="),
+    "bad seed": (_set(["specimen", "seed"], 1.5), "specimen.seed", "whole number"),
+    "bad study name": (_set(["name"], "x; shell touch pwned"), "name", "characters"),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
+def test_bad_study_is_refused(tmp_path, store_root, case):
+    mutate, key, fault = CASES[case]
+    path = _study(tmp_path, mutate)
+    _refused(store_root, ["run", path], str(path), key, fault)
+
+
+def test_malformed_yaml(tmp_path, store_root):
+    path = _study(tmp_path, text="initial: {E_c: 9.0\nspecimen: [")
+    _refused(store_root, ["run", path], str(path), "malformed YAML")
+
+
+def test_missing_study_file(tmp_path, store_root):
+    _refused(store_root, ["run", tmp_path / "nope" / "study.yaml"], "does not exist")
+
+
+def test_target_missing_for_optimize(tmp_path, store_root):
+    path = _study(tmp_path, _drop(["target"]))
+    _refused(store_root, ["optimize", path, "--fit", tmp_path / "fit.json"], "target",
+             "missing")
+
+
+@pytest.mark.parametrize("item, key, fault", [
+    ("sigam_c=30", "sigam_c", "unknown name"),
+    ("sigma_c=thirty", "sigma_c", "number"),
+    ("sigma_c=nan", "sigma_c", "finite"),
+    ("loading.speed=1", "loading.speed", "unknown field"),
+    ("sigma_c", "sigma_c", "NAME=VALUE"),
+])
+def test_bad_set_is_refused(store_root, item, key, fault):
+    _refused(store_root, ["run", SMALL, "--set", item], "--set", key, fault)
+
+
+def _csv(tmp_path, text) -> Path:
+    path = tmp_path / "results.csv"
+    path.write_text(text)
+    return path
+
+
+def test_results_csv_missing_columns(tmp_path, store_root):
+    study = _study(tmp_path)
+    results = _csv(tmp_path, "E_c,kn_ks,mu,sigma_c,tau_c,peak_load_kN\n9,1,1,30,45,4.0\n")
+    _refused(store_root, ["fit", study, "--results", results], str(results),
+             "peak_displacement_mm", "missing column")
+
+
+def test_results_csv_non_numeric_cell(tmp_path, store_root):
+    study = _study(tmp_path)
+    results = _csv(tmp_path, "E_c,kn_ks,mu,sigma_c,tau_c,peak_load_kN,peak_displacement_mm\n"
+                             "9,1,1,30,45,4.0,0.1\n9,1,1,shell touch x,45,4.0,0.1\n")
+    _refused(store_root, ["fit", study, "--results", results], str(results), "line 3",
+             "sigma_c", "not a number")
+
+
+def test_curve_csv_with_non_increasing_displacement(tmp_path, store_root):
+    curve = tmp_path / "bad" / "curve.csv"
+    curve.parent.mkdir(parents=True)
+    curve.write_text("displacement_mm,load_kN\n0.0,0.0\n0.2,3.0\n0.1,4.0\n")
+    path = _study(tmp_path, _set(["target", "curve"], "curve.csv"))
+    _refused(store_root, ["run", path], str(curve), "line 4", "does not increase")
+
+
+# ---- nothing let in -------------------------------------------------------------------------
+
+INJECTIONS = ["9\nshell touch {canary}", "shell touch {canary}", "${{x}}", "$(touch {canary})",
+              "{{{{ 7*7 }}}}", "{{% include '/etc/passwd' %}}", "9; python print(1)"]
+
+
+@pytest.mark.parametrize("payload", INJECTIONS)
+def test_injection_through_study_values_is_refused(tmp_path, store_root, payload):
+    canary = tmp_path / "pwned"
+    text = payload.format(canary=canary)
+    for field in (["initial", "E_c"], ["loading", "platen_speed_m_s"], ["name"],
+                  ["constraints"], ["target", "curve"]):
+        value = [text] if field == ["constraints"] else text
+        path = _study(tmp_path, _set(field, value), folder=f"f{len(field)}{field[-1]}")
+        proc = pycal("run", path)
+        assert proc.returncode == 2, (field, proc.stderr)
+    for item in (f"E_c={text}", f"{text}=1", f"loading.platen_speed_m_s={text}"):
+        assert pycal("run", SMALL, "--set", item).returncode == 2
+    assert not canary.exists()
+
+
+def test_injection_through_folder_name_and_paths(tmp_path, store_root):
+    canary = tmp_path / "pwned"
+    for folder in (f"$(touch {canary})", "a{{ 7*7 }}", "x;shell touch y"):
+        path = _study(tmp_path, folder=folder)
+        proc = pycal("run", path)
+        assert proc.returncode == 2 and "name" in proc.stderr, proc.stderr
+    assert not canary.exists()
+
+
+ALLOWED_COMMANDS = {
+    "variable", "units", "dimension", "boundary", "atom_style", "newton", "comm_modify",
+    "special_bonds", "read_data", "neighbor", "neigh_modify", "set", "pair_style", "pair_coeff",
+    "bond_style", "bond_coeff", "timestep", "region", "group", "fix", "compute", "dump",
+    "dump_modify", "thermo", "thermo_style", "thermo_modify", "timer", "run"}
+
+
+def test_rendered_deck_holds_only_known_commands(tmp_path, store_root):
+    proc = pycal("render", SMALL, "-o", tmp_path / "deck",
+                 "--set", "sigma_c=31.5", "--set", "loading.platen_speed_m_s=0.1")
+    assert proc.returncode == 0, proc.stderr
+    deck = (tmp_path / "deck" / "in.brazilian").read_text()
+    for line in deck.splitlines():
+        line = line.split("#")[0].strip()
+        if line:
+            assert line.split()[0] in ALLOWED_COMMANDS, line
+    assert not re.search(r"\b(shell|python|include|jump|label)\b",
+                         re.sub(r"#.*", "", deck))
+    assert os.path.basename(re.search(r"read_data\s+(\S+)", deck).group(1)) == "specimen.data"
