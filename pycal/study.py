@@ -60,7 +60,7 @@ class Numerics:
     output_every: int = 100           # steps between curve samples and halt checks
     wall_limit_s: float = 1800.0      # a run past this wall time ends with status timeout (>= 1 s:
                                       # LAMMPS's timer counts whole seconds)
-    max_particles: int = 20000        # refuse specimens larger than this
+    max_particles: int = 10000        # refuse specimens larger than this (C35 has 899)
 
 
 @dataclass(frozen=True)
@@ -212,7 +212,7 @@ def _section(file, name, raw):
     return cls(**values)
 
 
-def _parameters(file, section, raw, *, required):
+def _parameters(file, section, raw, *, required, rules=None):
     raw = _mapping(file, section, raw)
     for key in raw:
         if key not in PARAMETERS:
@@ -222,7 +222,8 @@ def _parameters(file, section, raw, *, required):
         for p in PARAMETERS:
             if p not in raw:
                 raise StudyError(file, f"{section}.{p}", "missing required key")
-    return {k: _number(file, f"{section}.{k}", v, **_PARAMETER_RULES[k]) for k, v in raw.items()}
+    rules = rules or _PARAMETER_RULES
+    return {k: _number(file, f"{section}.{k}", v, **rules[k]) for k, v in raw.items()}
 
 
 _TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?)|"
@@ -453,10 +454,13 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
         raise StudyError(path, "initial", "missing required key")
     initial = Microparameters(**_parameters(path, "initial", raw["initial"], required=True))
 
-    steps = _parameters(path, "steps", raw.get("steps"), required=False)
+    steps = _parameters(path, "steps", raw.get("steps"), required=False,
+                        rules={p: {} for p in PARAMETERS})
     for p, v in steps.items():
         if v == 0:
             raise StudyError(path, f"steps.{p}", "step must not be zero")
+        if v < 0:
+            raise StudyError(path, f"steps.{p}", f"step must be positive, got {v}")
     fixed = _parameters(path, "fixed", raw.get("fixed"), required=False)
     for p in fixed:
         if p in steps and fixed[p] == initial.as_dict()[p]:

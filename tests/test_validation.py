@@ -179,7 +179,7 @@ def test_injection_through_study_values_is_refused(tmp_path, store_root, payload
 def test_injection_through_folder_name_and_paths(tmp_path, store_root):
     canary = tmp_path / "pwned"
     for folder in (f"$(touch {canary})", "a{{ 7*7 }}", "x;shell touch y"):
-        path = _study(tmp_path, folder=folder)
+        path = _study(tmp_path, _drop(["name"]), folder=folder)   # the name is the folder's
         proc = pycal("run", path)
         assert proc.returncode == 2 and "name" in proc.stderr, proc.stderr
     assert not canary.exists()
