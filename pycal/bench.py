@@ -34,13 +34,13 @@ FAMILIES = [
     ("timestep factor", "numerics.timestep_factor", [0.3, 0.2, 0.1]),
     ("local damping", "numerics.local_damping", [0.0, 0.1, 0.3, 0.7]),
     ("bond damping", "numerics.bond_damping", [0.02, 0.1, 0.3]),
-    ("bond types", "numerics.bond_types", [1, 4, 16, 64]),
+    ("bond types", "numerics.bond_types", [1, 4, 16, 64, 0]),
 ]
 QUICK = {"platen speed": [0.4, 0.2, 0.1], "timestep factor": [0.3, 0.2],
-         "local damping": [0.0, 0.7], "bond damping": [0.1, 0.3], "bond types": [1, 16]}
+         "local damping": [0.0, 0.7], "bond damping": [0.1, 0.3], "bond types": [1, 16, 0]}
 REFERENCE = {"loading.platen_speed_m_s": 0.025, "numerics.timestep_factor": 0.05,
              "numerics.local_damping": 0.0, "numerics.bond_damping": 0.1,
-             "numerics.bond_types": 100000}     # more types than bonds: every bond exact
+             "numerics.bond_types": 0}          # one type per bond: every bond exact
 RADIUS_SCALES = [1.0, 0.8, 0.65]
 SEEDS = [1, 2, 3]
 
@@ -131,7 +131,8 @@ def bench(study: Study, store: Store, *, quick: bool = False, workers: int | Non
     jobs = [("reference", "finest", reference), ("default", "study", study)]
     for family, field, values in families:
         for v in values:
-            jobs.append((family, f"{field.split('.')[1]}={v:g}", with_field(study, field, v)))
+            label = "one per bond" if field.endswith("bond_types") and v == 0 else f"{v:g}"
+            jobs.append((family, f"{field.split('.')[1]}={label}", with_field(study, field, v)))
     for scale in scales:
         for seed in SEEDS:
             jobs.append(("resolution", f"radius x{scale:g} seed {seed}",

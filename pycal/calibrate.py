@@ -169,7 +169,9 @@ class Calibration:
 
         # 1. physics jump
         current = self._run("initial", x0)
-        if current.result["status"] != "ok":
+        # a run with no peak before the displacement limit still bounds the peak from below:
+        # the jump can start from it
+        if current.result["status"] not in ("ok", "no_peak"):
             raise RuntimeError(f"the run at the initial values ended {current.result['status']}"
                                f": {current.result.get('reason', '')}")
         jacobian = JUMP_JACOBIAN.copy()
@@ -178,7 +180,7 @@ class Calibration:
                 break
             nxt = self._run("jump", jump(study, current.x, current.result, self.target,
                                          jacobian))
-            if nxt.result["status"] != "ok":
+            if nxt.result["status"] not in ("ok", "no_peak"):
                 break
             jacobian = _jump_update(jacobian, current, nxt)
             if _worst(nxt.errors) < _worst(current.errors) or current.kind == "initial":

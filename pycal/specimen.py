@@ -210,8 +210,8 @@ class BondType:
 
 
 def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondType]]:
-    """Bin bonds into at most `n_types` types by Rb = min(R1, R2) (equal-count bins), so that
-    with n_types >= bonds every bond has its own exact coefficients."""
+    """Bin bonds into `n_types` types by Rb = min(R1, R2) (equal-count bins, each with its
+    bonds' mean geometry); n_types = 0 (or >= bonds) gives every bond its own exact type."""
     i, j = packing.bonds[:, 0], packing.bonds[:, 1]
     if len(i) == 0:      # no bonds (a contact-only check): one unused type, LAMMPS wants one
         i, j = np.array([0]), np.array([min(1, packing.particles - 1)])
@@ -223,7 +223,7 @@ def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondTyp
     meff = a1 * a2 / (a1 + a2)
     in1, in2 = 0.5 * a1 * r1**2, 0.5 * a2 * r2**2
     ieff = in1 * in2 / (in1 + in2)
-    n_types = max(1, min(n_types, len(rb)))
+    n_types = len(rb) if n_types <= 0 else min(n_types, len(rb))
     order = np.argsort(rb, kind="stable")
     type_of = np.empty(len(packing.bonds), dtype=np.int64)
     types = []

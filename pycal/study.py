@@ -46,17 +46,19 @@ class Specimen:
 @dataclass(frozen=True)
 class Loading:
     platen_speed_m_s: float = 0.2     # closing speed of the platen gap (each platen half of it)
-    drop_fraction: float = 0.2        # stop once the load fell this far below the peak
+    drop_fraction: float = 0.05       # stop once the load fell this far below the peak (the
+                                      # first failure: reloading after it is chaotic in 2D)
     max_displacement_mm: float = 3.0  # ... or at this platen displacement
 
 
 @dataclass(frozen=True)
 class Numerics:
-    timestep_factor: float = 0.2      # dt = factor * sqrt(m_min / (E_c t))
+    timestep_factor: float = 0.1      # dt = factor * sqrt(m_min / (E_c t)); bench-chosen
     local_damping: float = 0.0        # Cundall local damping coefficient (0 = off)
     bond_damping: float = 0.1         # bond damping, fraction of critical
     contact_restitution: float = 0.5  # restitution of unbonded contacts (tsuji damping)
-    bond_types: int = 16              # bond geometry bins (bond_coeff is per bond type)
+    bond_types: int = 0               # bond_coeff types: 0 = one per bond (exact), N = N geometry
+                                      # bins (the bench measures what binning costs)
     output_every: int = 100           # steps between curve samples and halt checks
     wall_limit_s: float = 1800.0      # a run past this wall time ends with status timeout (>= 1 s:
                                       # LAMMPS's timer counts whole seconds)
@@ -182,7 +184,7 @@ _SECTION_RULES = {
         "timestep_factor": dict(positive=True), "local_damping": dict(lo=0, hi=1, open_hi=True),
         "bond_damping": dict(nonnegative=True, hi=1.0),
         "contact_restitution": dict(lo=0, hi=1, open_lo=True),
-        "bond_types": dict(integer=True, lo=1), "output_every": dict(integer=True, lo=1),
+        "bond_types": dict(integer=True, lo=0), "output_every": dict(integer=True, lo=1),
         "wall_limit_s": dict(lo=1.0), "max_particles": dict(integer=True, lo=2)}),
 }
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
@@ -434,7 +436,7 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
     for key in raw:
         if key not in _TOP_KEYS:
             raise StudyError(path, str(key), f"unknown key; known: {', '.join(sorted(_TOP_KEYS))}")
-    raw = _apply_overrides(raw, overrides or [])
+    file_raw, raw = raw, _apply_overrides(raw, overrides or [])
 
     name = raw.get("name", path.parent.name)
     if not isinstance(name, str) or not NAME_PATTERN.match(name):
@@ -462,14 +464,18 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
         if v < 0:
             raise StudyError(path, f"steps.{p}", f"step must be positive, got {v}")
     fixed = _parameters(path, "fixed", raw.get("fixed"), required=False)
+    # steps and fixed values are judged against the file's own initial values: a --set of
+    # an initial value (e.g. mu=1.24 to run at the fixed value) must not make them invalid
+    file_initial = {**initial.as_dict(), **{k: v for k, v in _mapping(
+        path, "initial", file_raw.get("initial")).items() if k in PARAMETERS}}
     for p in fixed:
-        if p in steps and fixed[p] == initial.as_dict()[p]:
+        if p in steps and fixed[p] == file_initial[p]:
             raise StudyError(path, f"fixed.{p}", "is fixed at its initial value and also given a "
                              "step; drop one (a step is only needed when fixed differs from "
                              "initial, as the paper's mu)")
-        if p not in steps and fixed[p] != initial.as_dict()[p]:
+        if p not in steps and fixed[p] != file_initial[p]:
             raise StudyError(path, f"steps.{p}", f"{p} is fixed at {fixed[p]} but starts at "
-                             f"{initial.as_dict()[p]}: give it a step so its coefficient can be "
+                             f"{file_initial[p]}: give it a step so its coefficient can be "
                              "measured, or fix it at its initial value")
     raw_constraints = raw.get("constraints") or []
     if not isinstance(raw_constraints, list):

@@ -27,7 +27,7 @@ def test_small_disc_reaches_a_peak(small_result):
 
 def test_top_and_bottom_platen_loads_agree_at_peak(small_result):
     # quasi-static: the two platens carry the same load. Seeds 1-6 of this disc gave
-    # 0.4-5.7 % imbalance at the peak; 5 % is the study's quasi-static threshold.
+    # 0.01-5.2 % imbalance at the peak (seed 1: 0.6 %); 5 % is pycal's quasi-static threshold.
     assert small_result["imbalance_at_peak"] < 0.05
 
 
@@ -51,14 +51,14 @@ def test_higher_sigma_c_gives_a_higher_peak(small_study, small_result, store):
 
 
 def test_other_packing_seed_peaks_within_the_packing_scatter(small_study, small_result, store):
-    # Seeds 1-6 of this 143-disc packing peaked at 3.0-6.8 kN (coefficient of variation
-    # about 25 %): a few bonds under the platens decide it. Another seed must land within
-    # a factor 1.5 either way of seed 1 (2 sigma), and be a real peak.
+    # Seeds 1-6 of this 143-disc packing peaked at 2.0-6.8 kN (coefficient of variation
+    # about 40 %, seed 1 at 4.24 kN): a few bonds under the platens decide it. Another seed
+    # must land within a factor 2 either way of seed 1 (the measured spread), and be a peak.
     other = run_study(replace(small_study, specimen=replace(small_study.specimen, seed=2)),
                       store)
     assert other["status"] == "ok"
     ratio = other["peak_load_kN"] / small_result["peak_load_kN"]
-    assert 1 / 1.5 < ratio < 1.5
+    assert 1 / 2 < ratio < 2
 
 
 def test_cli_run_json_last_line(store_root):

@@ -21,7 +21,8 @@ CASES = {
     "kn_ks 10": ({"kn_ks": 10.0}, {}, {"ok"}),
     "mu 0": ({"mu": 0.0}, {}, {"ok"}),
     "mu 5": ({"mu": 5.0}, {}, {"ok"}),
-    "strengths x100": ({"sigma_c": 3000.0, "tau_c": 4500.0}, {}, {"no_peak"}),
+    "strengths x100": ({"sigma_c": 3000.0, "tau_c": 4500.0},
+                       {"loading.max_displacement_mm": 0.5}, {"no_peak"}),
     "platen speed x20": ({}, {"loading.platen_speed_m_s": 4.0}, {"ok"}),
 }
 

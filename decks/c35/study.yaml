@@ -12,10 +12,10 @@ specimen:
   seed: 1
 loading:
   platen_speed_m_s: 0.2
-  drop_fraction: 0.2
+  drop_fraction: 0.05
   max_displacement_mm: 3.0
 numerics:
-  timestep_factor: 0.2
+  timestep_factor: 0.1
 initial:
   E_c: 9.0
   kn_ks: 1.0
