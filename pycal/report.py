@@ -86,7 +86,11 @@ def _plot_history(cal, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_cracks(study, run_dir: str, path: Path, store_root: Path) -> dict:
+POST_PEAK_DROP = 0.5
+
+
+def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
+                title: str = "broken bonds of the verified run") -> dict:
     """Specimen discs with the broken bonds over them: tensile blue, shear red (Fig. 13)."""
     plt = _plt()
     from matplotlib.collections import EllipseCollection
@@ -114,7 +118,7 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path) -> dict:
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("broken bonds of the verified run", fontsize=9)
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -131,6 +135,17 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     plot_fit(fit, free, folder / "fit.png")
     best = cal.best()
     cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
+    # the verified run stops at the first failure (a few bonds under a platen); the same
+    # parameters loaded on past it show the splitting crack (one more run, not counted above)
+    from dataclasses import replace
+
+    from .run import run_study
+    on = study.with_microparameters(**best.x)
+    on = replace(on, loading=replace(on.loading, drop_fraction=POST_PEAK_DROP))
+    post = run_study(on, cal.store)
+    post_cracks = plot_cracks(study, post["run_dir"], folder / "cracks_post_peak.png",
+                              cal.store.root, title="the estimate loaded on to a "
+                              f"{POST_PEAK_DROP:.0%} drop") if post.get("run_dir") else None
     target = cal.target
     lines = [f"# Calibration of `{study.name}`", "",
              f"Target: peak load {target['peak_load_kN']} kN at "
@@ -187,8 +202,15 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         lines.append("")
     lines += ["## Crack map of the verified run", "",
               f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
-              f"their breaking sum), {cracks['shear']} in shear.", "", "![cracks](cracks.png)",
-              "", f"Verified run folder: `{best.result['run_dir']}`", ""]
+              f"their breaking sum), {cracks['shear']} in shear, before the first failure "
+              "(the peak).", "", "![cracks](cracks.png)", "",
+              f"Verified run folder: `{best.result['run_dir']}`", ""]
+    if post_cracks:
+        lines += [f"Loaded on past the peak to a {POST_PEAK_DROP:.0%} drop (one more run): "
+                  f"maximum {post['peak_load_kN']:.4g} kN at {post['peak_displacement_mm']:.4g}"
+                  f" mm, {post_cracks['tensile']} tensile and {post_cracks['shear']} shear "
+                  "breaks:", "", "![cracks after the peak](cracks_post_peak.png)", "",
+                  f"Run folder: `{post['run_dir']}`", ""]
     (folder / "report.md").write_text("\n".join(lines))
     summary = {**summary, "objective_check": misfit(summary["verified"], target,
                                                      study.calibration.objective)}

@@ -244,10 +244,14 @@ def _summary(curve: np.ndarray) -> dict:
     load, disp = curve[peak, 1], curve[peak, 0]
     work_J = float(np.trapezoid(curve[:peak + 1, 1] * 1e3, curve[:peak + 1, 0] * 1e-3)) \
         if peak > 0 else 0.0
-    # median over the samples up to the peak: one failure spike does not decide it
-    window = curve[max(0, peak - 4): peak + 1]
-    imbalance = float(np.median(np.abs(window[:, 2] - window[:, 3]) /
-                                np.maximum(np.abs(window[:, 1]), 1e-30)))
+    # systematic imbalance: the platen loads' means over the last 10 % of the displacement to
+    # the peak (at least 3 samples), so the ringing that each bond break sets off, equal and
+    # opposite on the two platens, does not count as inertia of the loading
+    window = curve[: peak + 1][curve[: peak + 1, 0] >= 0.9 * disp]
+    if len(window) < 3:
+        window = curve[max(0, peak - 2): peak + 1]
+    imbalance = abs(float(np.mean(window[:, 2]) - np.mean(window[:, 3]))) / max(
+        abs(float(np.mean(window[:, 1]))), 1e-30)
     kinetic_ratio = curve[peak, 4] / work_J if work_J > 0 else 0.0
     rise = curve[: peak + 1]
     sel = (rise[:, 1] >= 0.1 * load) & (rise[:, 1] <= 0.5 * load)

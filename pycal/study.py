@@ -46,14 +46,14 @@ class Specimen:
 @dataclass(frozen=True)
 class Loading:
     platen_speed_m_s: float = 0.2     # closing speed of the platen gap (each platen half of it)
-    drop_fraction: float = 0.05       # stop once the load fell this far below the peak (the
-                                      # first failure: reloading after it is chaotic in 2D)
+    drop_fraction: float = 0.05       # stop once the load fell this far below the peak: the first
+                                      # failure (README: the later maximum is erratic in X)
     max_displacement_mm: float = 3.0  # ... or at this platen displacement
 
 
 @dataclass(frozen=True)
 class Numerics:
-    timestep_factor: float = 0.1      # dt = factor * sqrt(m_min / (E_c t)); bench-chosen
+    timestep_factor: float = 0.2      # dt = factor * sqrt(m_min / (E_c t)); bench-chosen
     local_damping: float = 0.0        # Cundall local damping coefficient (0 = off)
     bond_damping: float = 0.1         # bond damping, fraction of critical
     contact_restitution: float = 0.5  # restitution of unbonded contacts (tsuji damping)

@@ -14,7 +14,7 @@ from pycal.store import Store
 from .conftest import SMALL, pycal
 
 
-def test_small_disc_reaches_a_peak(small_result):
+def test_small_disc_reaches_a_peak(small_result, small_study):
     assert small_result["status"] == "ok"
     assert small_result["peak_load_kN"] > 0
     assert 0 < small_result["peak_displacement_mm"] < 1.0
@@ -22,7 +22,7 @@ def test_small_disc_reaches_a_peak(small_result):
     curve = np.loadtxt(Path(small_result["run_dir"]) / "curve.csv", delimiter=",", skiprows=1)
     assert np.all(np.isfinite(curve))
     # the load falls past the peak by the study's drop fraction before the run stops
-    assert curve[-1, 1] < 0.8 * curve[:, 1].max()
+    assert curve[-1, 1] < (1 - small_study.loading.drop_fraction) * curve[:, 1].max()
 
 
 def test_top_and_bottom_platen_loads_agree_at_peak(small_result):

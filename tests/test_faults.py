@@ -184,7 +184,7 @@ def test_run_key_changes_with_every_field_family(small_study, tmp_path, monkeypa
         "numerics": replace(small_study, numerics=replace(small_study.numerics,
                                                           timestep_factor=0.15)),
         "loading": replace(small_study, loading=replace(small_study.loading,
-                                                        platen_speed_m_s=0.1)),
+                                                        platen_speed_m_s=0.3)),
     }
     keys = {family: run_key(s) for family, s in changed.items()}
     templates = tmp_path / "templates"

@@ -15,7 +15,7 @@ loading:
   drop_fraction: 0.05
   max_displacement_mm: 3.0
 numerics:
-  timestep_factor: 0.1
+  timestep_factor: 0.2
 initial:
   E_c: 9.0
   kn_ks: 1.0
