@@ -47,24 +47,32 @@ def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> di
 
 
 def _plot_curves(cal, path: Path) -> None:
+    """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for n, step in enumerate(cal.history):
-        c = load_curve(step.result.get("run_dir"))
-        if len(c):
-            style = {"initial": ("k", "-"), "jump": ("0.55", "--")}.get(step.kind,
-                                                                          (f"C{n % 10}", "-"))
-            ax.plot(c[:, 0], c[:, 1], color=style[0], ls=style[1], lw=1.2,
-                    label=f"{n}: {step.kind}")
     t = cal.study.target
-    if t.curve:
-        tc = np.array(t.curve)
-        ax.plot(tc[:, 0], tc[:, 1], "k:", lw=2, label="target curve")
-    ax.plot([t.peak_displacement_mm], [t.peak_load_kN], "r*", ms=14, label="target peak")
-    ax.set_xlabel("platen displacement (mm)")
-    ax.set_ylabel("load (kN)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(alpha=0.3)
+    best = cal.best()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    for ax in axes:
+        for n, step in enumerate(cal.history):
+            c = load_curve(step.result.get("run_dir"))
+            if not len(c):
+                continue
+            colour, ls = {"initial": ("k", "-"), "jump": ("0.55", "--")}.get(
+                step.kind, (f"C{n % 10}", "-"))
+            ax.plot(c[:, 0], c[:, 1], color=colour, ls=ls,
+                    lw=2.6 if step is best else 1.0,
+                    label=f"{n}: {step.kind}{' (verified)' if step is best else ''}")
+        if t.curve:
+            tc = np.array(t.curve)
+            ax.plot(tc[:, 0], tc[:, 1], "k:", lw=2, label="target curve")
+        ax.plot([t.peak_displacement_mm], [t.peak_load_kN], "r*", ms=14, label="target peak")
+        ax.set_xlabel("platen displacement (mm)")
+        ax.set_ylabel("load (kN)")
+        ax.grid(alpha=0.3)
+    axes[1].set_xlim(0, 1.4 * t.peak_displacement_mm)
+    axes[1].set_ylim(0, 1.5 * t.peak_load_kN)
+    axes[1].set_title("near the target", fontsize=9)
+    axes[0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

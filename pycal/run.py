@@ -35,8 +35,9 @@ KINETIC_RATIO_LIMIT = 0.01
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
 STABLE_TIMESTEP_FACTOR = 0.3    # measured limit (README "Numerics"): above it runs blow up
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
+# LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
-                     "Bond atom missing", "Non-numeric", "nan", "Too many neighbor")
+                     "Bond atom missing", "Non-numeric", "unstable", "Too many neighbor")
 
 
 def run_state(study: Study) -> dict:

@@ -18,7 +18,7 @@ from tqdm import tqdm
 from .run import check_runnable, run_study
 from .specimen import load_packing
 from .store import Store, state_hash
-from .study import PARAMETERS, Study
+from .study import PARAMETERS, Study, StudyError
 
 TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm", "wall_s",
                  "run_dir"]
@@ -36,7 +36,7 @@ def design(center: dict, steps: dict, swept: list[str]) -> list[dict]:
 
 
 def check_design(study: Study, points: list[dict], steps: dict) -> None:
-    from .study import StudyError
+    """Refuse a design whose X0 - 2 dX leaves the physical range."""
     for x in points:
         for p, v in x.items():
             if (p != "mu" and v <= 0) or (p == "mu" and v < 0):

@@ -23,7 +23,7 @@ CASES = {
     "mu 5": ({"mu": 5.0}, {}, {"ok"}),
     "strengths x100": ({"sigma_c": 3000.0, "tau_c": 4500.0},
                        {"loading.max_displacement_mm": 0.5}, {"no_peak"}),
-    "platen speed x20": ({}, {"loading.platen_speed_m_s": 4.0}, {"ok"}),
+    "platen speed x20": ({}, {"loading.platen_speed_m_s": 2.0}, {"ok"}),   # default 0.1
 }
 
 
@@ -61,7 +61,7 @@ def test_slow_default_is_quasi_static(small_result):
 
 
 def test_cli_warns_when_not_quasi_static(store_root):
-    proc = pycal("run", SMALL, "--set", "loading.platen_speed_m_s=4.0")
+    proc = pycal("run", SMALL, "--set", "loading.platen_speed_m_s=2.0")
     assert proc.returncode == 0 and "not quasi-static" in proc.stdout
 
 
