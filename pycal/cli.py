@@ -27,17 +27,23 @@ def cmd_run(args) -> int:
 
     study = load_study(args.study, args.overrides)
     result = run_study(study, Store())
+    if result.get("run_dir"):
+        from .report import plot_run_curve
+        result["curve_png"] = str(plot_run_curve(result["run_dir"]))
     if not args.json:
-        print(f"{study.name}: status {result['status']}, peak {result['peak_load_kN']} kN at "
-              f"{result['peak_displacement_mm']} mm, {result['steps']} steps, "
-              f"{result['wall_s']} s{' (stored)' if result.get('cached') else ''}")
+        peak = result["peak_load_kN"]
+        where = (f"peak {peak:.4g} kN at {result['peak_displacement_mm']:.4g} mm" if peak
+                 else "no peak")
+        print(f"{study.name}: status {result['status']}, {where}, {result['steps']} steps, "
+              f"{result['wall_s']:.1f} s{' (stored)' if result.get('cached') else ''}")
         if result.get("quasi_static") is False:
             print(f"warning: not quasi-static at the peak (platen imbalance "
                   f"{result['imbalance_at_peak']:.1%}, kinetic/work "
                   f"{result['kinetic_to_work_at_peak']:.2%}): lower loading.platen_speed_m_s")
         if result["reason"]:
             print(result["reason"], file=sys.stderr)
-        print(f"run folder: {result['run_dir']}")
+        print(f"run folder: {result['run_dir']}" + (f" (plot: {result['curve_png']})"
+                                                     if result.get("curve_png") else ""))
     else:
         _print_json(result)
     return 0 if result["status"] in ("ok", "no_peak") else 1

@@ -26,6 +26,30 @@ def load_curve(run_dir: str | None) -> np.ndarray:
     return np.loadtxt(Path(run_dir) / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
 
 
+def plot_run_curve(run_dir: str) -> Path:
+    """curve.png beside a run's curve.csv: load and the two platen loads against displacement."""
+    plt = _plt()
+    c = load_curve(run_dir)
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    if len(c):
+        ax.plot(c[:, 0], c[:, 2], color="0.6", lw=0.8, label="top platen")
+        ax.plot(c[:, 0], c[:, 3], color="0.8", lw=0.8, label="bottom platen")
+        ax.plot(c[:, 0], c[:, 1], "k", lw=1.5, label="load (mean)")
+        p = int(np.argmax(c[:, 1]))
+        ax.plot(c[p, 0], c[p, 1], "r*", ms=12, label=f"peak {c[p, 1]:.4g} kN at {c[p, 0]:.4g} mm")
+    ax.set_xlabel("platen displacement (mm)")
+    ax.set_ylabel("load (kN)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = Path(run_dir) / "curve.png"
+    tmp = out.with_name(".curve.png.tmp")
+    fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    tmp.replace(out)          # a finished run folder never holds half a file
+    return out
+
+
 def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> dict:
     """Curve R^2 against the target curve and relative load errors (%) at given displacements
     (the paper's Table 5), on the part of the target curve up to the simulated run's end."""

@@ -301,7 +301,8 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         "broken_tensile": int((cracks[:, 3] == 0).sum()) if len(cracks) else 0,
         "broken_shear": int((cracks[:, 3] == 1).sum()) if len(cracks) else 0,
         "microparameters": study.initial.as_dict(), "timestep_s": dt_s,
-        "porosity": round(packing.porosity, 4), "key": key,
+        "porosity": round(packing.porosity, 4), "coordination": round(packing.coordination, 3),
+        "removed_floaters": packing.removed_floaters, "key": key,
         "timing": {k: v for k, v in facts.items() if k.startswith("time_") or k == "loop_s"},
     }
     if status in ("timeout", "killed"):     # transient: record nothing as finished
