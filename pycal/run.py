@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .lammps_env import lammps_info
 from .render import DECK_NAME, render_deck, template_hash
 from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
@@ -49,7 +50,7 @@ def run_state(study: Study) -> dict:
             "density_kg_m3": study.specimen.density_kg_m3,
             "microparameters": study.initial.as_dict(), "loading": asdict(study.loading),
             "numerics": numerics, "templates": template_hash(),
-            "lammps": lammps_info()}
+            "lammps": lammps_info(), "pycal": __version__}
 
 
 def run_key(study: Study) -> str:
