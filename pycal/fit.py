@@ -34,11 +34,6 @@ class Fit:
     threshold: float
     points: dict = field(default_factory=dict)   # parameter -> (x, F, d) arrays, for plots
 
-    def predict(self, x: dict) -> dict:
-        return {resp: self.intercepts[resp] + sum(c * x[p] for p, c in
-                                                   self.coefficients[resp].items())
-                for resp in RESPONSES}
-
     def as_json(self) -> dict:
         return {"coefficients": self.coefficients, "r2": self.r2, "intercepts": self.intercepts,
                 "slopes_fitted": self.slopes, "x0": self.x0, "at_x0": self.at_x0,

@@ -81,9 +81,9 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
     zlo, zhi = (lo - centre) / scale, (hi - centre) / scale
     weights = np.array([1 / target[r] if objective == "relative" else 1.0 for r in RESPONSES])
     a = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
-    offset = np.array([model.predict(base)[r] for r in RESPONSES]) + a @ (centre - [
-        base[p] for p in free])
-    # residual(z) = W (A (centre + dx z) + offset - A centre - target) = M z + v
+    # the free parameters sit at the centre in `base`, so the prediction there is the offset:
+    # residual(z) = W (prediction(base) + A dx z - target) = M z + v
+    offset = np.array([model.predict(base)[r] for r in RESPONSES])
     m = weights[:, None] * a * scale[None, :]
     v = weights * (offset - np.array([target[r] for r in RESPONSES]))
     # constraints: sum c_p x_p >= rhs  ->  g z >= h

@@ -61,12 +61,6 @@ class Packing:
     def platen_bottom_m(self) -> float:
         return float(np.min(self.x_m[:, 1] - self.r_m))
 
-    def summary(self) -> dict:
-        return {"particles": self.particles, "bonds": int(len(self.bonds)),
-                "porosity": round(self.porosity, 4), "porosity_target": self.porosity_target,
-                "coordination": round(self.coordination, 3),
-                "removed_floaters": self.removed_floaters}
-
 
 def specimen_hash(spec: Specimen) -> str:
     state = {"specimen": asdict(spec), "packing_version": PACKING_VERSION}
