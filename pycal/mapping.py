@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .render import _number_table, environment
+from .render import data_tables, environment
 from .run import execute
 from .specimen import Packing, bond_types
 from .study import Microparameters, Numerics
@@ -50,18 +50,10 @@ def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
            "skin_m": 0.3 * float(packing.r_m.min()), "specimen_hash": scenario,
            "box_lo_m": -0.2, "box_hi_m": 0.2, "box_z_m": float(packing.r_m.max()),
            "density_kg_m3": 2400.0, **micro.as_dict(), **asdict(numerics), **extra}
-    ctx["atom_lines"] = _number_table(
-        (k + 1, 1, 1, 2 * float(packing.r_m[k]), 1.0, float(packing.x_m[k, 0]),
-         float(packing.x_m[k, 1]), 0.0) for k in range(packing.particles))
-    ctx["bond_lines"] = _number_table(
-        (k + 1, int(type_of[k]), int(i) + 1, int(j) + 1)
-        for k, (i, j) in enumerate(packing.bonds)) if len(packing.bonds) else ""
+    ctx.update(data_tables(packing, type_of))     # every check has at least one bond
     env = environment()
     folder.mkdir(parents=True, exist_ok=True)
-    data = env.get_template("specimen.data.j2").render(ctx)
-    if not len(packing.bonds):   # LAMMPS wants no Bonds section when there are none
-        data = data.split("\nBonds\n")[0] + "\n"
-    (folder / "pair.data").write_text(data)
+    (folder / "pair.data").write_text(env.get_template("specimen.data.j2").render(ctx))
     (folder / "in.mapping").write_text(env.get_template("in.mapping.j2").render(ctx))
     outcome, message = execute(folder, 600.0, deck="in.mapping")
     if outcome != "done":

@@ -79,6 +79,18 @@ def _number_table(rows) -> Number:
     return Number("\n".join(" ".join(num(v) for v in row) for row in rows))
 
 
+def data_tables(packing: Packing, type_of) -> dict:
+    """The data file's Atoms rows (id mol type diameter density x y z; the density is reset by
+    `set density/disc` in the deck) and Bonds rows (id type atom1 atom2)."""
+    return {
+        "atom_lines": _number_table(
+            (k + 1, 1, 1, 2 * float(packing.r_m[k]), 1.0, float(packing.x_m[k, 0]),
+             float(packing.x_m[k, 1]), 0.0) for k in range(packing.particles)),
+        "bond_lines": _number_table(
+            (k + 1, int(type_of[k]), int(i) + 1, int(j) + 1)
+            for k, (i, j) in enumerate(packing.bonds))}
+
+
 def deck_context(study: Study, packing: Packing) -> dict:
     """Everything the Brazilian deck and its data file need, as numbers."""
     type_of, types = bond_types(packing, study.numerics.bond_types)
@@ -99,12 +111,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "density_kg_m3": study.specimen.density_kg_m3,
     }
-    ctx["atom_lines"] = _number_table(
-        (k + 1, 1, 1, 2 * float(packing.r_m[k]), 1.0, float(packing.x_m[k, 0]),
-         float(packing.x_m[k, 1]), 0.0) for k in range(packing.particles))
-    ctx["bond_lines"] = _number_table(
-        (k + 1, int(type_of[k]), int(i) + 1, int(j) + 1)
-        for k, (i, j) in enumerate(packing.bonds))
+    ctx.update(data_tables(packing, type_of))
     return ctx
 
 

@@ -214,6 +214,12 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -
     return np.array(out)
 
 
+def work_J(curve: np.ndarray) -> np.ndarray:
+    """Work done by the platens up to each sample (trapezoidal load x displacement), J."""
+    return np.concatenate([[0.0], np.cumsum(np.diff(curve[:, 0] * 1e-3) * 0.5e3 *
+                                            (curve[1:, 1] + curve[:-1, 1]))])
+
+
 def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: dict):
     if outcome in ("timeout", "killed", "failed"):
         return outcome, message
@@ -226,9 +232,7 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
         return "failed", "no curve was written"
     if not np.all(np.isfinite(curve)):
         return "unstable", "NaN or infinite values in the load curve"
-    disp_m = curve[:, 0] * 1e-3
-    work = np.concatenate([[0.0], np.cumsum(np.diff(disp_m) * 0.5 *
-                                            (curve[1:, 1] + curve[:-1, 1]) * 1e3)])
+    work = work_J(curve)
     late = work > 0.05 * max(work.max(), 1e-30)
     if np.any(curve[late, 4] > RUNAWAY_KINETIC_RATIO * work[late]):
         return "unstable", "kinetic energy exceeded the work done by the platens"
@@ -244,8 +248,7 @@ def _summary(curve: np.ndarray) -> dict:
         return {"peak_load_kN": None, "peak_displacement_mm": None}
     peak = int(np.argmax(curve[:, 1]))
     load, disp = curve[peak, 1], curve[peak, 0]
-    work_J = float(np.trapezoid(curve[:peak + 1, 1] * 1e3, curve[:peak + 1, 0] * 1e-3)) \
-        if peak > 0 else 0.0
+    work_to_peak = float(work_J(curve)[peak])
     # systematic imbalance: the platen loads' means over the last 10 % of the displacement to
     # the peak (at least 3 samples), so the ringing that each bond break sets off, equal and
     # opposite on the two platens, does not count as inertia of the loading
@@ -254,7 +257,7 @@ def _summary(curve: np.ndarray) -> dict:
         window = curve[max(0, peak - 2): peak + 1]
     imbalance = abs(float(np.mean(window[:, 2]) - np.mean(window[:, 3]))) / max(
         abs(float(np.mean(window[:, 1]))), 1e-30)
-    kinetic_ratio = curve[peak, 4] / work_J if work_J > 0 else 0.0
+    kinetic_ratio = curve[peak, 4] / work_to_peak if work_to_peak > 0 else 0.0
     rise = curve[: peak + 1]
     sel = (rise[:, 1] >= 0.1 * load) & (rise[:, 1] <= 0.5 * load)
     slope = float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
