@@ -126,6 +126,7 @@ class Calibration:
         self.target = {"peak_load_kN": study.target.peak_load_kN,
                        "peak_displacement_mm": study.target.peak_displacement_mm}
         self.history: list[Step] = []
+        self._best: Step | None = None     # set by run()
         self.fits = []
         self.runs = 0
 
@@ -139,7 +140,7 @@ class Calibration:
     def _sweep(self, centre: dict, steps: dict):
         free = self.study.free()
         points = design(centre, steps, free)
-        check_design(self.study, points, steps)
+        check_design(self.study, points)
         results = run_points(self.study, points, self.store, workers=self.workers,
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
@@ -156,8 +157,8 @@ class Calibration:
                      source=str(self.study.path), anchor=anchor)
 
     def best(self) -> Step:
-        ok = [s for s in self.history if s.kind != "initial" or len(self.history) == 1]
-        return min(ok, key=lambda s: _worst(s.errors))
+        """The verified run closest to the target, as `run` chose it."""
+        return self._best
 
     def run(self, iterations: int | None = None) -> dict:
         start = time.perf_counter()
@@ -201,7 +202,7 @@ class Calibration:
         # 3. iterate: secant corrections, or a finer sweep when they fail
         free = study.free()
         scale = np.array([centre_steps[p] for p in free])
-        jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+        jac = _jacobian(model, free)
         anchor = current if current.result["status"] == "ok" else verified
         done = 0
         while _worst(best.errors) > tol and done < iterations:
@@ -227,13 +228,13 @@ class Calibration:
             scale = np.array([centre_steps[p] for p in free])
             fit = self._sweep(centre, centre_steps)
             model = LinearModel(fit.intercepts, fit.coefficients)
-            jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free]
-                            for r in RESPONSES])
+            jac = _jacobian(model, free)
             est = self._solve(model, centre, centre_steps, centre)
             trial = self._run("resweep", est.x)
             anchor = best
             if _worst(trial.errors) < _worst(best.errors):
                 best = trial
+        self._best = best
         return {
             "estimate": best.x,
             "verified": {r: best.result[r] for r in RESPONSES},
@@ -247,6 +248,11 @@ class Calibration:
             "objective": misfit({r: best.result[r] for r in RESPONSES}, self.target,
                                 study.calibration.objective),
         }
+
+
+def _jacobian(model: LinearModel, free: list[str]) -> np.ndarray:
+    """The model's coefficients over the free parameters: rows load, displacement."""
+    return np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
 
 
 def _secant_model(jac: np.ndarray, through: Step, free: list[str]) -> LinearModel:

@@ -35,7 +35,7 @@ def design(center: dict, steps: dict, swept: list[str]) -> list[dict]:
     return points
 
 
-def check_design(study: Study, points: list[dict], steps: dict) -> None:
+def check_design(study: Study, points: list[dict]) -> None:
     """Refuse a design whose X0 - 2 dX leaves the physical range."""
     for x in points:
         for p, v in x.items():
@@ -57,24 +57,27 @@ def run_studies(studies: list[Study], store: Store, *, workers: int | None = Non
         load_packing(spec, store.root)
     results: list[dict | None] = [None] * len(studies)
     bar = tqdm(total=len(studies), desc=label, unit="run", disable=not progress, leave=False)
+    root = str(store.root)
     if scheduler:
         from dask.distributed import Client
-        from dask.distributed import as_completed as dask_completed
+        from dask.distributed import as_completed as completed
 
-        with Client(scheduler) as client:
-            futures = {client.submit(run_one, s, str(store.root), pure=False): i
-                       for i, s in enumerate(studies)}
-            for fut in dask_completed(futures):
-                i = futures[fut]
-                results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
-                bar.update()
+        pool = Client(scheduler)
+
+        def submit(s):
+            return pool.submit(run_one, s, root, pure=False)
     else:
-        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-            futures = {pool.submit(run_one, s, str(store.root)): i for i, s in enumerate(studies)}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
-                bar.update()
+        completed = as_completed
+        pool = ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+
+        def submit(s):
+            return pool.submit(run_one, s, root)
+    with pool:
+        futures = {submit(s): i for i, s in enumerate(studies)}
+        for fut in completed(futures):
+            i = futures[fut]
+            results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
+            bar.update()
     bar.close()
     return results
 
@@ -128,7 +131,7 @@ def sweep(study: Study, store: Store, *, workers: int | None = None,
     """The study's sweep around its initial values; returns (table path, rows)."""
     center = study.initial.as_dict()
     points = design(center, study.steps, study.swept())
-    check_design(study, points, study.steps)
+    check_design(study, points)
     results = run_points(study, points, store, workers=workers, scheduler=scheduler,
                          progress=progress)
     rows = table_rows(points, results)
