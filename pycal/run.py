@@ -203,6 +203,8 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -
                 shear = float(np.linalg.norm(force - (force @ n) * n))
                 theta = [2 * np.arctan2(spin[q - 1, 4], spin[q - 1, 3]) for q in (i_atom,
                                                                                     j_atom)]
+                # the mapping of templates/interactions.lmp.j2 (F_rc = sigma A, F_sc = tau A,
+                # T_bc = sigma I / Rb, k_b = E I / L): change both together
                 bt = types[k - 1]
                 sigma, tau, e = m.sigma_c * 1e6, m.tau_c * 1e6, m.E_c * 1e9
                 tensile_share = (tension / (sigma * bt.area_m2)
