@@ -112,8 +112,8 @@ def cmd_fit(args) -> int:
     fit, source = _fit_for(study, args.results)
     out = write_fit(fit, study.swept(), source.parent / "fit")
     if args.json:
-        _print_json({"coefficients": fit.coefficients, "r2": fit.r2,
-                     "intercepts": fit.intercepts, "outputs": {k: str(v) for k, v in out.items()}})
+        # the same object as fit.json, so `pycal optimize --fit` takes either
+        _print_json({**fit.as_json(), "outputs": {k: str(v) for k, v in out.items()}})
     else:
         print((out["markdown"]).read_text())
         print(f"tables and plots: {out['markdown']}, {out['json']}, {out['plot']}")

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .render import data_tables, environment
+from .render import BONDS_NAME, data_tables, write_deck
 from .run import execute
 from .specimen import Packing, bond_types
 from .study import Microparameters, Numerics
@@ -44,17 +44,14 @@ def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
          numerics: Numerics, **extra) -> np.ndarray:
     type_of, types = bond_types(packing, numerics.bond_types)
     ctx = {"pycal_version": __version__, "scenario": scenario, "deck_name": "in.mapping",
-           "data_file": "pair.data", "particles": packing.particles,
+           "data_file": "pair.data", "bond_file": BONDS_NAME, "particles": packing.particles,
            "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
            "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
            "skin_m": 0.3 * float(packing.r_m.min()), "specimen_hash": scenario,
            "box_lo_m": -0.2, "box_hi_m": 0.2, "box_z_m": float(packing.r_m.max()),
            "density_kg_m3": 2400.0, **micro.as_dict(), **asdict(numerics), **extra}
     ctx.update(data_tables(packing, type_of))     # every check has at least one bond
-    env = environment()
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "pair.data").write_text(env.get_template("specimen.data.j2").render(ctx))
-    (folder / "in.mapping").write_text(env.get_template("in.mapping.j2").render(ctx))
+    write_deck(folder, "in.mapping.j2", ctx)
     outcome, message = execute(folder, 600.0, deck="in.mapping")
     if outcome != "done":
         raise RuntimeError(f"mapping check {scenario} failed: {message}")

@@ -24,6 +24,7 @@ from .study import Study
 SHIPPED_TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 DECK_NAME = "in.brazilian"
 DATA_NAME = "specimen.data"
+BONDS_NAME = "bonds.lmp"        # bond_coeff lines, included by the deck
 SAFE_TEXT = re.compile(r"^[A-Za-z0-9_.-]*$")
 SNAPSHOTS_PER_OUTPUT = 10     # bond-state snapshots (crack classification) every 10 samples
 
@@ -97,9 +98,13 @@ def deck_context(study: Study, packing: Packing) -> dict:
     disc_r = packing.disc_radius_m
     r_max = float(packing.r_m.max())
     reach = max(0.15 * 2 * disc_r, study.loading.max_displacement_mm * 1e-3 + 4 * r_max)
+    jaw_radius_m = study.loading.jaw_radius_ratio * disc_r
+    jaw_top, jaw_bottom = packing.jaw_centres_m(jaw_radius_m)
     ctx = {
         "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
-        "data_file": DATA_NAME, "particles": packing.particles, "bonds": int(len(packing.bonds)),
+        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
+        "bonds": int(len(packing.bonds)), "jaw_radius_m": jaw_radius_m,
+        "jaw_top_centre_m": jaw_top, "jaw_bottom_centre_m": jaw_bottom,
         "bond_coeffs": [asdict(t) for t in types], "thickness_m": packing.thickness_m,
         "radius_min_m": float(packing.r_m.min()), "platen_top_m": packing.platen_top_m,
         "platen_bottom_m": packing.platen_bottom_m,
@@ -115,12 +120,19 @@ def deck_context(study: Study, packing: Packing) -> dict:
     return ctx
 
 
-def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
-    """Write `in.brazilian` and `specimen.data` into `folder`; return the context used."""
-    ctx = deck_context(study, packing)
+def write_deck(folder: Path, deck_template: str, ctx: dict) -> None:
+    """The deck, its data file and its bond-coefficient file, rendered from `ctx`."""
     env = environment()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / DECK_NAME).write_text(env.get_template("in.brazilian.j2").render(ctx))
-    (folder / DATA_NAME).write_text(env.get_template("specimen.data.j2").render(ctx))
+    (folder / ctx["deck_name"]).write_text(env.get_template(deck_template).render(ctx))
+    (folder / ctx["data_file"]).write_text(env.get_template("specimen.data.j2").render(ctx))
+    (folder / ctx["bond_file"]).write_text(env.get_template("bond_coeffs.lmp.j2").render(ctx))
+
+
+def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
+    """Write `in.brazilian`, `specimen.data` and `bonds.lmp` into `folder`; return the
+    context used."""
+    ctx = deck_context(study, packing)
+    write_deck(folder, "in.brazilian.j2", ctx)
     return ctx

@@ -118,9 +118,6 @@ def _plot_history(cal, path: Path) -> None:
     plt.close(fig)
 
 
-POST_PEAK_DROP = 0.5
-
-
 def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
                 title: str = "broken bonds of the verified run") -> dict:
     """Specimen discs with the broken bonds over them: tensile blue, shear red (Fig. 13)."""
@@ -142,8 +139,23 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
             ax.plot(cracks[sel, 0], cracks[sel, 1], ".", color=colour, ms=5,
                     label=f"{name} ({counts[name]})")
     r = packing.disc_radius_m * 1e3
-    ax.axhline(packing.platen_top_m * 1e3, color="k", lw=2)
-    ax.axhline(packing.platen_bottom_m * 1e3, color="k", lw=2)
+    if study.loading.platens == "jaws":
+        from matplotlib.patches import Arc
+
+        rj = study.loading.jaw_radius_ratio * packing.disc_radius_m
+        span = np.degrees(np.arcsin(min(1.0, 0.45 * r / (rj * 1e3))))
+        for yc, mid in zip(packing.jaw_centres_m(rj), (90.0, 270.0), strict=True):
+            ax.add_patch(Arc((0.0, yc * 1e3), 2e3 * rj, 2e3 * rj, theta1=mid - span,
+                             theta2=mid + span, color="k", lw=2))
+    else:
+        ax.axhline(packing.platen_top_m * 1e3, color="k", lw=2)
+        ax.axhline(packing.platen_bottom_m * 1e3, color="k", lw=2)
+    result = json.loads((Path(run_dir) / "result.json").read_text()) if (
+        Path(run_dir) / "result.json").exists() else {}
+    if result.get("initiation_y_mm") is not None:
+        ax.plot(result["initiation_x_mm"], result["initiation_y_mm"], "*", color="orange",
+                ms=16, mec="k", label="first failure (valid)" if result.get("valid") else
+                "first failure (invalid test)")
     ax.set_xlim(-1.1 * r, 1.1 * r)
     ax.set_ylim(-1.1 * r, 1.1 * r)
     ax.set_aspect("equal")
@@ -167,17 +179,6 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     plot_fit(fit, free, folder / "fit.png")
     best = cal.best()
     cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
-    # the verified run stops at the first failure (a few bonds under a platen); the same
-    # parameters loaded on past it show the splitting crack (one more run, not counted above)
-    from dataclasses import replace
-
-    from .run import run_study
-    on = study.with_microparameters(**best.x)
-    on = replace(on, loading=replace(on.loading, drop_fraction=POST_PEAK_DROP))
-    post = run_study(on, cal.store)
-    post_cracks = plot_cracks(study, post["run_dir"], folder / "cracks_post_peak.png",
-                              cal.store.root, title="the estimate loaded on to a "
-                              f"{POST_PEAK_DROP:.0%} drop") if post.get("run_dir") else None
     target = cal.target
     lines = [f"# Calibration of `{study.name}`", "",
              f"Target: peak load {target['peak_load_kN']} kN at "
@@ -232,17 +233,24 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
             lines.append(f"| {k} | {_fmt(cmp_init.get('relative_error_percent', {}).get(k))} | "
                          f"{_fmt(cmp_best.get('relative_error_percent', {}).get(k))} |")
         lines.append("")
+    r = best.result
+    validity = ("a valid test: the first failure started "
+                f"{r.get('initiation_offset_ratio') or 0:.2f} R from the centre and the disc "
+                "split along the loaded diameter" if r.get("valid") else
+                f"NOT a valid test: {r.get('invalid_reason')}")
     lines += ["## Crack map of the verified run", "",
               f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
-              f"their breaking sum), {cracks['shear']} in shear, before the first failure "
-              "(the peak).", "", "![cracks](cracks.png)", "",
+              f"their breaking sum), {cracks['shear']} in shear, by the end of the run (the "
+              f"load {cal.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
+              "", "![cracks](cracks.png)", "",
               f"Verified run folder: `{best.result['run_dir']}`", ""]
-    if post_cracks:
-        lines += [f"Loaded on past the peak to a {POST_PEAK_DROP:.0%} drop (one more run): "
-                  f"maximum {post['peak_load_kN']:.4g} kN at {post['peak_displacement_mm']:.4g}"
-                  f" mm, {post_cracks['tensile']} tensile and {post_cracks['shear']} shear "
-                  "breaks:", "", "![cracks after the peak](cracks_post_peak.png)", "",
-                  f"Run folder: `{post['run_dir']}`", ""]
+    invalid = [(n, s) for n, s in enumerate(cal.history) if s.result.get("valid") is False]
+    if invalid:
+        lines += ["## Runs that were not valid tests", "",
+                  "| run | kind | peak load (kN) | why |", "|---:|---|---:|---|"]
+        lines += [f"| {n} | {s.kind} | {_fmt(s.result.get('peak_load_kN'))} | "
+                  f"{s.result.get('invalid_reason')} |" for n, s in invalid]
+        lines.append("")
     (folder / "report.md").write_text("\n".join(lines))
     summary = {**summary, "objective_check": misfit(summary["verified"], target,
                                                      study.calibration.objective)}

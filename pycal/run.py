@@ -4,7 +4,13 @@ LAMMPS runs through its Python module in a separate process, so a LAMMPS error, 
 kill cannot take the driver down. The run folder holds the deck, its data file, the log, the
 curve (curve.csv), the broken bonds with their mode (cracks.csv) and result.json.
 
-Status: `ok` (peak, then the load fell by the study's drop fraction), `no_peak` (reached the
+The peak is the splitting load: the maximum load before the load fell by the study's drop
+fraction (30 % by default: the macroscopic failure). Besides it a result holds the load at the
+first bond failure and at the first 5 % drop, the splitting tensile strength 2 F / (pi D t),
+and whether the test was valid (`validity.py`: where the crack started, whether it split the
+disc along the loaded diameter).
+
+Status: `ok` (a maximum, then the load fell by the drop fraction), `no_peak` (reached the
 displacement limit first), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
 (a LAMMPS error or a dead worker), `timeout` (past the study's wall-clock limit). Killed and
 timed-out runs are not stored as finished, so a re-run computes them again.
@@ -28,13 +34,14 @@ from .render import DECK_NAME, render_deck, template_hash
 from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
 from .store import Store, state_hash
 from .study import Study, StudyError
+from .validity import assess
 
 # A run is quasi-static when the platens carry the same load and little of the work done
 # is kinetic: thresholds at the peak, see README "Numerics".
 IMBALANCE_LIMIT = 0.05
 KINETIC_RATIO_LIMIT = 0.01
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
-STABLE_TIMESTEP_FACTOR = 0.3    # measured limit (README "Numerics"): above it runs blow up
+STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -300,8 +307,15 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     _write_csv(scratch / "curve.csv", "displacement_mm,load_kN,top_kN,bottom_kN,kinetic_J",
                curve)
     _write_csv(scratch / "cracks.csv", "x_mm,y_mm,displacement_mm,mode", cracks)
+    summary = _summary(curve)
+    peak_n = (summary["peak_load_kN"] or 0.0) * 1e3
+    diameter_m, thickness_m = 2 * packing.disc_radius_m, packing.thickness_m
     result = {
-        "status": status, "reason": reason, **_summary(curve), "wall_s": round(wall_s, 3),
+        "status": status, "reason": reason, **summary,
+        "splitting_strength_MPa": 2 * peak_n / (np.pi * diameter_m * thickness_m) / 1e6,
+        **assess(curve, cracks, packing.disc_radius_m * 1e3, status,
+                 summary.get("quasi_static")),
+        "platens": study.loading.platens, "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),
         "broken_tensile": int((cracks[:, 3] == 0).sum()) if len(cracks) else 0,

@@ -43,17 +43,22 @@ class Specimen:
     bond_gap_ratio: float = 0.1       # bond neighbours closer than this times radius_min
 
 
+PLATENS = ("jaws", "flat")
+
+
 @dataclass(frozen=True)
 class Loading:
-    platen_speed_m_s: float = 0.2     # closing speed of the platen gap (each platen half of it)
-    drop_fraction: float = 0.05       # stop once the load fell this far below the peak: the first
-                                      # failure (README: the later maximum is erratic in X)
-    max_displacement_mm: float = 3.0  # ... or at this platen displacement
+    platens: str = "jaws"             # ISRM curved jaws, or "flat": the paper's rigid walls
+    jaw_radius_ratio: float = 1.5     # jaw radius over disc radius (ISRM: 1.5)
+    platen_speed_m_s: float = 0.2     # closing speed of the jaw gap (each jaw half of it)
+    drop_fraction: float = 0.3        # stop once the load fell this far below its maximum: the
+                                      # split (README "What the peak means": measured)
+    max_displacement_mm: float = 3.0  # ... or at this jaw displacement
 
 
 @dataclass(frozen=True)
 class Numerics:
-    timestep_factor: float = 0.2      # dt = factor * sqrt(m_min / (E_c t)); bench-chosen
+    timestep_factor: float = 0.5      # dt = factor * sqrt(m_min / k_max), k_max the stiffest mode
     local_damping: float = 0.0        # Cundall local damping coefficient (0 = off)
     bond_damping: float = 0.1         # bond damping, fraction of critical
     contact_restitution: float = 0.5  # restitution of unbonded contacts (tsuji damping)
@@ -140,7 +145,14 @@ class Study:
 # ---- validation ----------------------------------------------------------------------------
 
 def _number(file, key, value, *, positive=False, nonnegative=False, lo=None, hi=None,
-            integer=False, open_lo=False, open_hi=False):
+            integer=False, open_lo=False, open_hi=False, choices=None):
+    if choices is not None:         # a word from a fixed list, not a number
+        if value == "strips":
+            raise StudyError(file, key, "ASTM C496 bearing strips are not modelled (a rigid "
+                             "wall cannot spread load like a compliant strip); use jaws or flat")
+        if value not in choices:
+            raise StudyError(file, key, f"must be one of {', '.join(choices)}, got {value!r}")
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         if isinstance(value, str):
             try:
@@ -177,6 +189,8 @@ _SECTION_RULES = {
         "density_kg_m3": dict(positive=True), "seed": dict(integer=True, nonnegative=True),
         "bond_gap_ratio": dict(nonnegative=True, hi=1.0)}),
     "loading": (Loading, {
+        "platens": dict(choices=PLATENS),
+        "jaw_radius_ratio": dict(lo=1, open_lo=True),
         "platen_speed_m_s": dict(positive=True),
         "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
         "max_displacement_mm": dict(positive=True)}),
@@ -190,6 +204,7 @@ _SECTION_RULES = {
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
                     "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),
                     "tau_c": dict(positive=True)}
+WORD_FIELDS = {"loading.platens"}
 _TOP_KEYS = {"name", "specimen", "loading", "numerics", "initial", "steps", "fixed",
              "constraints", "target", "calibration"}
 
@@ -397,8 +412,10 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
         try:
             value = float(text)
         except ValueError:
-            raise StudyError("--set", name, f"value must be a number, got {text!r}") from None
-        if not math.isfinite(value):
+            if name not in WORD_FIELDS:
+                raise StudyError("--set", name, f"value must be a number, got {text!r}") from None
+            value = text            # validated with the section, like the file's own value
+        if isinstance(value, float) and not math.isfinite(value):
             raise StudyError("--set", name, f"value must be finite, got {text!r}")
         if name in PARAMETERS:
             section, key = "initial", name

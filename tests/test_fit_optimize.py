@@ -16,14 +16,15 @@ from pycal.sweep import design
 
 from .conftest import pycal
 
-_TABLES = Path(__file__).resolve().parents[2] / "shared" / "reference" / "paper-tables.yaml"
-TABLES = yaml.safe_load(_TABLES.read_text()) if _TABLES.exists() else None
-# The paper's Table 2, Table 3 / eqs. 8-9 and derived targets (also in shared/reference).
-X0 = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 200.0, "tau_c": 300.0}
-A = {"E_c": -0.778, "kn_ks": 0.0, "mu": 6.276, "sigma_c": 0.105, "tau_c": 0.0164}
-B = {"E_c": -0.065, "kn_ks": 0.08, "mu": 0.0, "sigma_c": 0.0016, "tau_c": 0.0}
-A0, B0 = 3.41, 0.657
-TARGET = {"peak_load_kN": 27.29, "peak_displacement_mm": 0.634}
+# The paper's printed numbers, kept inside the project (tests/data/paper.yaml cites the paper).
+PAPER = yaml.safe_load((Path(__file__).resolve().parent / "data" / "paper.yaml").read_text())
+X0 = PAPER["initial"]                                     # Table 2
+A = PAPER["regression"]["F_max"]["coef"]                  # Table 3 / eq. 8
+B = PAPER["regression"]["d_max"]["coef"]                  # Table 3 / eq. 9
+A0 = PAPER["regression"]["F_max"]["intercept"]            # 3.41
+B0 = PAPER["regression"]["d_max"]["intercept"]            # 0.657
+TARGET = {"peak_load_kN": PAPER["derived_targets"]["F_max"],
+          "peak_displacement_mm": PAPER["derived_targets"]["d_max"]}
 # The paper prints no steps; dtau_c = 50 is suggested by its text. With tau_c - sigma_c >= 100
 # active, eq. 9 needs kn_ks near 1.7 to reach 0.634 mm (the paper's own estimate breaks the
 # constraint), so kn_ks gets a step of 0.5 here.
@@ -38,11 +39,32 @@ def paper_rows():
     return rows
 
 
-def test_reference_numbers_are_the_papers():
-    if TABLES is None:
-        pytest.skip("shared/reference not beside this checkout")
-    assert TABLES["regression"]["F_max"]["coef"] == A and TABLES["initial"] == X0
-    assert TABLES["regression"]["d_max"]["coef"] == B
+def test_paper_equations_give_the_derived_targets():
+    # eqs. 8-9 evaluated by hand at Table 4 (mu = 1.24, the text's value) give the stand-in
+    # targets 27.29 kN and 0.634 mm, and at Table 2 28.60 kN and 0.472 mm (paper-digest):
+    # printed to 2-3 decimals, so compared to half a unit of the last printed digit
+    est = PAPER["estimate"]
+    load = A0 + sum(A[p] * est[p] for p in A)
+    disp = B0 + sum(B[p] * est[p] for p in B)
+    assert load == pytest.approx(27.29, abs=0.005) and disp == pytest.approx(0.634, abs=0.0005)
+    assert A0 + sum(A[p] * X0[p] for p in A) == pytest.approx(28.60, abs=0.005)
+    assert B0 + sum(B[p] * X0[p] for p in B) == pytest.approx(0.472, abs=0.0005)
+    assert TARGET == {"peak_load_kN": 27.29, "peak_displacement_mm": 0.634}
+
+
+def test_intercept_follows_the_papers_rule_when_a_slope_is_cut():
+    """a0 = F(X0) - sum a_i X0_i: with tau_c's slope cut by the R^2 rule, its effect stays in
+    the constant, a0 = 3.41 + 0.0164 * 300 = 8.33 (by hand), not the regression's 3.41."""
+    rows = paper_rows()
+    # symmetric noise on the tau_c line only: its R^2 falls below 0.7, the centre is unchanged
+    noise = {-2: 4.0, -1: -4.0, 1: -4.0, 2: 4.0}
+    for r in rows:
+        if all(r[q] == X0[q] for q in PARAMETERS if q != "tau_c") and r["tau_c"] != X0["tau_c"]:
+            r["peak_load_kN"] += noise[round((r["tau_c"] - X0["tau_c"]) / STEPS["tau_c"])]
+    fit = fit_table(rows, X0, list(PARAMETERS), 0.7)
+    assert fit.coefficients["peak_load_kN"]["tau_c"] == 0.0
+    assert fit.intercepts["peak_load_kN"] == pytest.approx(A0 + A["tau_c"] * X0["tau_c"],
+                                                           abs=1e-9)
 
 
 def test_fit_recovers_table_3_and_the_constants():

@@ -66,7 +66,7 @@ def test_cli_warns_when_not_quasi_static(store_root):
 
 
 def test_timestep_above_stability_limit_is_refused(store_root):
-    proc = pycal("run", SMALL, "--set", "numerics.timestep_factor=0.5")
+    proc = pycal("run", SMALL, "--set", "numerics.timestep_factor=0.8")
     assert proc.returncode == 2
     assert "numerics.timestep_factor" in proc.stderr and "stability limit" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1

@@ -197,10 +197,15 @@ def test_rendered_deck_holds_only_known_commands(tmp_path, store_root):
                  "--set", "sigma_c=31.5", "--set", "loading.platen_speed_m_s=0.1")
     assert proc.returncode == 0, proc.stderr
     deck = (tmp_path / "deck" / "in.brazilian").read_text()
-    for line in deck.splitlines():
-        line = line.split("#")[0].strip()
-        if line:
-            assert line.split()[0] in ALLOWED_COMMANDS, line
-    assert not re.search(r"\b(shell|python|include|jump|label)\b",
-                         re.sub(r"#.*", "", deck))
+    # the one include is the deck's own bond-coefficient file, which holds bond_coeff lines only
+    assert re.findall(r"^include\s+(\S+)\s*$", deck, re.M) == ["bonds.lmp"]
+    bonds = (tmp_path / "deck" / "bonds.lmp").read_text()
+    assert {ln.split()[0] for ln in bonds.splitlines()
+            if ln.split("#")[0].strip()} == {"bond_coeff"}
+    for text in (deck, bonds):
+        for line in text.splitlines():
+            line = line.split("#")[0].strip()
+            if line and line != "include         bonds.lmp":
+                assert line.split()[0] in ALLOWED_COMMANDS, line
+        assert not re.search(r"\b(shell|python|jump|label)\b", re.sub(r"#.*", "", text))
     assert os.path.basename(re.search(r"read_data\s+(\S+)", deck).group(1)) == "specimen.data"

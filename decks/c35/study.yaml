@@ -1,6 +1,7 @@
 # The paper's C35 disc (Li, Wang & Wang 2018): 100 mm diameter, 50 mm thick, radii uniform in
-# 1.0-2.0 mm. Initial values are the paper's Table 2; the target is eqs. 8-9 at Table 4 with
-# mu = 1.24 (the paper does not print its observed values, see shared/reference).
+# 1.0-2.0 mm, loaded by ISRM curved jaws (radius 1.5 R). Initial values are the paper's Table 2;
+# the target is eqs. 8-9 at Table 4 with mu = 1.24 (the paper does not print its observed
+# values; tests/data/paper.yaml holds its printed numbers).
 name: c35
 specimen:
   diameter_mm: 100
@@ -11,11 +12,13 @@ specimen:
   density_kg_m3: 2400
   seed: 1
 loading:
+  platens: jaws
+  jaw_radius_ratio: 1.5
   platen_speed_m_s: 0.2
-  drop_fraction: 0.05
+  drop_fraction: 0.3
   max_displacement_mm: 3.0
 numerics:
-  timestep_factor: 0.2
+  timestep_factor: 0.5
 initial:
   E_c: 9.0
   kn_ks: 1.0

@@ -9,11 +9,12 @@ specimen:
   density_kg_m3: 2400
   seed: 1
 loading:
+  platens: jaws
   platen_speed_m_s: 0.1    # within 0.6 % of this disc's converged peak (pycal bench)
-  drop_fraction: 0.05
+  drop_fraction: 0.3
   max_displacement_mm: 2.0
 numerics:
-  timestep_factor: 0.2
+  timestep_factor: 0.5
 initial:
   E_c: 9.0
   kn_ks: 1.0

@@ -1,0 +1,105 @@
+"""Was the simulated test a valid Brazilian test? The question a lab asks of its specimen.
+
+A Brazilian test measures tensile strength only when the disc splits along the loaded
+diameter from a crack that starts near the centre (ISRM 1978 suggested method; ASTM D3967,
+C496). A crack that starts at a jaw and grows inward, or a crush under a platen, gives a load
+that is not the splitting load; Navidtehrani et al. (2022, "Griffith-based analysis of crack
+initiation location in a Brazilian test") show that initiation moves off centre more often than
+the standards assume, so pycal locates it in every run instead of assuming it:
+
+1. The first failure: the first sample where the load is 5 % below its running maximum, and the
+   maximum before it. The bonds that broke from that maximum to that drop (at least the first
+   FIRST_EVENT_BONDS broken from the maximum on) are the crack that failed the disc first; their
+   median position is the initiation point.
+2. Near the centre: the initiation point lies within CENTRE_BAND_RATIO of the radius from the
+   centre along the loaded diameter (|y| <= R / 2, the part where the tensile stress across the
+   diameter is near-uniform). Measured on 12 C35 packings (README "Validity"): with flat
+   platens every first failure was at a platen (|y| >= 0.70 R); with jaws 9 of 12 started
+   within 0.49 R, 3 at 0.59-0.79 R, each of those a crack grown from a jaw.
+3. Along the diameter: by the end of the run, broken bonds in the band |x| < R / 4 around the
+   loaded diameter fill at least SPLIT_COVERAGE of ten equal slices of its height (a through
+   split, not a crack that wandered off to one side).
+A run that is not quasi-static, or whose maximum comes in the first samples, is no test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FIRST_DROP = 0.05          # the first failure: load 5 % below its running maximum
+FIRST_EVENT_BONDS = 5      # at least this many bonds locate the first failure
+CENTRE_BAND_RATIO = 0.5    # initiation within R / 2 of the centre along the loaded diameter
+DIAMETER_BAND_RATIO = 0.25  # the loaded-diameter band: |x| < R / 4
+SPLIT_SLICES = 10
+SPLIT_COVERAGE = 0.8       # slices of the band that must hold broken bonds
+EARLY_SAMPLES = 10         # a maximum this early means the jaws never loaded the disc
+
+
+def first_failure(curve: np.ndarray) -> dict:
+    """The first 5 % drop: index of the maximum before it and of the drop sample (None, None
+    when the load never fell 5 %)."""
+    running = np.maximum.accumulate(curve[:, 1])
+    drops = np.flatnonzero(curve[:, 1] < (1 - FIRST_DROP) * running)
+    if not len(drops):
+        return {"top": None, "drop": None}
+    drop = int(drops[0])
+    return {"top": int(np.argmax(curve[: drop + 1, 1])), "drop": drop}
+
+
+def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status: str,
+           quasi_static: bool | None) -> dict:
+    """Validity and the figures behind it. `cracks` rows: x_mm, y_mm, displacement_mm, mode."""
+    out = {"valid": False, "invalid_reason": "", "first_break_load_kN": None,
+           "first_break_displacement_mm": None, "first_drop_load_kN": None,
+           "first_drop_displacement_mm": None, "initiation_x_mm": None,
+           "initiation_y_mm": None, "initiation_offset_ratio": None, "split_coverage": None}
+    if len(curve) < 2 or not np.all(np.isfinite(curve[:, :2])):
+        out["invalid_reason"] = "no load curve"
+        return out
+    order = np.argsort(cracks[:, 2], kind="stable") if len(cracks) else []
+    cracks = cracks[order] if len(cracks) else np.empty((0, 4))
+    if len(cracks):
+        d = float(cracks[0, 2])
+        out["first_break_displacement_mm"] = d
+        out["first_break_load_kN"] = float(np.interp(d, curve[:, 0], curve[:, 1]))
+    first = first_failure(curve)
+    reasons = []
+    if status != "ok":
+        reasons.append(f"the run ended {status}: no splitting failure")
+    if first["top"] is not None:
+        top, drop = first["top"], first["drop"]
+        out["first_drop_load_kN"] = float(curve[top, 1])
+        out["first_drop_displacement_mm"] = float(curve[top, 0])
+        spacing = float(curve[1, 0] - curve[0, 0])
+        since = cracks[cracks[:, 2] > curve[top, 0] - spacing]
+        event = since[since[:, 2] <= curve[drop, 0]]
+        if len(event) < FIRST_EVENT_BONDS:
+            event = since[:FIRST_EVENT_BONDS]
+        if len(event):
+            x, y = float(np.median(event[:, 0])), float(np.median(event[:, 1]))
+            offset = abs(y) / disc_radius_mm
+            out.update(initiation_x_mm=x, initiation_y_mm=y, initiation_offset_ratio=offset)
+            if offset > CENTRE_BAND_RATIO:
+                where = "top jaw" if y > 0 else "bottom jaw"
+                reasons.append(f"the first failure started near the {where} (y = {y:.3g} mm, "
+                               f"{offset:.2f} R from the centre; a valid test starts within "
+                               f"{CENTRE_BAND_RATIO} R)")
+        else:
+            reasons.append("the load dropped with no bond broken (a slip, not a crack)")
+    band = cracks[np.abs(cracks[:, 0]) < DIAMETER_BAND_RATIO * disc_radius_mm]
+    slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
+                      * SPLIT_SLICES).astype(int), 0, SPLIT_SLICES - 1)
+    coverage = len(np.unique(slices)) / SPLIT_SLICES
+    out["split_coverage"] = coverage
+    if status == "ok" and coverage < SPLIT_COVERAGE:
+        reasons.append(f"no split along the loaded diameter: broken bonds fill {coverage:.0%} "
+                       f"of its height (a valid split fills {SPLIT_COVERAGE:.0%})")
+    if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES:
+        reasons.append("the maximum load came in the first samples: the disc failed before "
+                       "the jaws loaded it (strengths too low for this loading rate)")
+    if quasi_static is False:
+        reasons.append("not quasi-static: the two jaws' loads or the kinetic energy show "
+                       "inertia (lower loading.platen_speed_m_s)")
+    out["valid"] = not reasons
+    out["invalid_reason"] = "; ".join(reasons)
+    return out
