@@ -48,7 +48,8 @@ SEEDS = [1, 2, 3]
 def with_field(study: Study, field: str, value) -> Study:
     section, key = field.split(".")
     part = getattr(study, section)
-    cast = type(getattr(part, key))
+    current = getattr(part, key)
+    cast = float if current is None else type(current)    # None: a derived default
     return replace(study, **{section: replace(part, **{key: cast(value)})})
 
 

@@ -13,6 +13,14 @@
    the current estimate, in a box of +- 2 steps round it, and run it (one run per iteration); if
    that fails to reduce the error,
    sweep again around the best estimate with half the steps (stored runs are reused).
+4. Ensembles (`specimen.ensemble: N`): the jump finds the scale on the first packing alone (one
+   run each; the jump's start is ten times off, far beyond the 20-40 % packing scatter), then
+   the sweep, the estimate and the iterations use ensemble means on all N packings. A point
+   has converged when each response is within the tolerance or within the 95 % interval of
+   the ensemble mean (combined with the target's own uncertainty), whichever is wider:
+   chasing 0.3 % against a 7 % standard error buys nothing. The report says which bound held.
+5. Held out: the estimate is run on `calibration.holdout` fresh packings (seeds after the
+   ensemble's), never used above; their mean against the target is the figure to trust.
 """
 
 from __future__ import annotations
@@ -22,12 +30,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fit import RESPONSES, fit_table
-from .optimize import LinearModel, misfit, solve
-from .run import run_study
+from .ensemble import run_ensemble
+from .fit import RESPONSE_SE, RESPONSES, fit_table
+from .optimize import Z95, LinearModel, misfit, solve, uncertainty
 from .store import Store
 from .study import PARAMETERS, Study, StudyError
-from .sweep import check_design, design, run_points, table_rows
+from .sweep import check_design, design, member_rows, run_points, table_rows
 
 JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
 JUMP_GOOD_ENOUGH = 0.05   # stop jumping once both errors are below 5 %
@@ -123,19 +131,40 @@ class Calibration:
             raise StudyError(study.path, "steps", "no free parameter has a step")
         self.study, self.store = study, store
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
-        self.target = {"peak_load_kN": study.target.peak_load_kN,
-                       "peak_displacement_mm": study.target.peak_displacement_mm}
+        self.target = study.target.values()
+        self.target_se = study.target.errors()
         self.history: list[Step] = []
         self._best: Step | None = None     # set by run()
         self.fits = []
         self.runs = 0
 
-    def _run(self, kind: str, x: dict) -> Step:
-        result = run_study(self.study.with_microparameters(**x), self.store)
-        self.runs += 0 if result.get("cached") else 1
+    def _run(self, kind: str, x: dict, count: int | None = None, offset: int = 0) -> Step:
+        """One state point on the ensemble (or on `count` packings from seed + offset)."""
+        result = run_ensemble(self.study.with_microparameters(**x), self.store,
+                              workers=self.workers, scheduler=self.scheduler, progress=False,
+                              count=count, offset=offset)
+        self.runs += result["runs"]
         step = Step(kind, dict(x), result, _errors(result, self.target))
         self.history.append(step)
         return step
+
+    def bounds(self, step: Step) -> dict:
+        """Per response, the distance from the target that counts as a match (same units): the
+        tolerance or the 95 % interval of the mean with the target's uncertainty, the wider."""
+        tol = self.study.calibration.tolerance_percent / 100
+        out = {}
+        for r in RESPONSES:
+            se = step.result.get(RESPONSE_SE[r]) or 0.0
+            interval = Z95 * (se**2 + self.target_se[r] ** 2) ** 0.5
+            out[r] = {"bound": max(tol * self.target[r], interval),
+                      "by": "interval" if interval > tol * self.target[r] else "tolerance"}
+        return out
+
+    def matches(self, step: Step) -> bool:
+        if step.result.get("status") != "ok":
+            return False
+        return all(abs(step.result[r] - self.target[r]) <= b["bound"]
+                   for r, b in self.bounds(step).items())
 
     def _sweep(self, centre: dict, steps: dict):
         free = self.study.free()
@@ -144,11 +173,12 @@ class Calibration:
         results = run_points(self.study, points, self.store, workers=self.workers,
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
-        self.runs += sum(0 if r.get("cached") else 1 for r in results)
+        self.runs += sum(r["runs"] for r in results)
         rows = [row for row in table_rows(points, results) if row["status"] == "ok"]
         fit = fit_table(rows, centre, free, self.study.calibration.r2_threshold,
                         source=str(self.study.path))
-        self.fits.append((centre, steps, fit, table_rows(points, results)))
+        self.fits.append((centre, steps, fit, table_rows(points, results),
+                          member_rows(points, results)))
         return fit
 
     def _solve(self, model, centre, steps, anchor):
@@ -164,12 +194,12 @@ class Calibration:
         start = time.perf_counter()
         study = self.study
         iterations = study.calibration.iterations if iterations is None else iterations
-        tol = study.calibration.tolerance_percent
         x0 = study.initial.as_dict()
         steps = {p: abs(v) for p, v in study.steps.items()}
 
-        # 1. physics jump
-        current = self._run("initial", x0)
+        # 1. physics jump, on the first packing (the scale is ten times off; the ensemble's
+        # scatter is corrected by the sweep that follows)
+        current = self._run("initial", x0, count=1)
         # a run with no peak before the displacement limit still bounds the peak from below:
         # the jump can start from it
         if current.result["status"] not in ("ok", "no_peak"):
@@ -180,7 +210,7 @@ class Calibration:
             if _worst(current.errors) < JUMP_GOOD_ENOUGH * 100 and current.kind != "initial":
                 break
             nxt = self._run("jump", jump(study, current.x, current.result, self.target,
-                                         jacobian))
+                                         jacobian), count=1)
             if nxt.result["status"] not in ("ok", "no_peak"):
                 break
             jacobian = _jump_update(jacobian, current, nxt)
@@ -197,7 +227,11 @@ class Calibration:
         model = LinearModel(fit.intercepts, fit.coefficients)
         est = self._solve(model, centre, centre_steps, centre)
         verified = self._run("estimate", est.x)
-        best = min((verified, current), key=lambda s: _worst(s.errors))
+        if study.specimen.ensemble == 1:       # the jump runs are on the same one packing
+            best = min((verified, current), key=lambda s: _worst(s.errors))
+        else:
+            best = verified
+            current = verified
 
         # 3. iterate: secant corrections, or a finer sweep when they fail
         free = study.free()
@@ -205,7 +239,8 @@ class Calibration:
         jac = _jacobian(model, free)
         anchor = current if current.result["status"] == "ok" else verified
         done = 0
-        while _worst(best.errors) > tol and done < iterations:
+        model_used, fit_used = model, fit
+        while not self.matches(best) and done < iterations:
             done += 1
             latest = self.history[-1]
             if latest.result["status"] == "ok" and anchor is not latest:
@@ -228,6 +263,7 @@ class Calibration:
             scale = np.array([centre_steps[p] for p in free])
             fit = self._sweep(centre, centre_steps)
             model = LinearModel(fit.intercepts, fit.coefficients)
+            model_used, fit_used = model, fit
             jac = _jacobian(model, free)
             est = self._solve(model, centre, centre_steps, centre)
             trial = self._run("resweep", est.x)
@@ -235,19 +271,57 @@ class Calibration:
             if _worst(trial.errors) < _worst(best.errors):
                 best = trial
         self._best = best
+        # 5. held out: fresh packings, never used above
+        n = study.specimen.ensemble
+        held = self._run("holdout", best.x, count=study.calibration.holdout or n, offset=n)
+        response_se = {r: ((best.result.get(RESPONSE_SE[r]) or 0.0) ** 2
+                           + self.target_se[r] ** 2) ** 0.5 for r in RESPONSES}
+        spread = uncertainty(model_used, best.x, free, centre_steps, self.target, response_se,
+                             fit_used.slope_se, fit_used.x0)
         return {
             "estimate": best.x,
-            "verified": {r: best.result[r] for r in RESPONSES},
+            "verified": _public(best.result),
             "error_percent": {"load": best.errors["peak_load_kN"],
                               "displacement": best.errors["peak_displacement_mm"]},
             "iterations": done, "runs": self.runs,
             "wall_s": round(time.perf_counter() - start, 2),
-            "converged": _worst(best.errors) <= tol,
+            "converged": self.matches(best),
+            "stopped_by": {r: b["by"] for r, b in self.bounds(best).items()},
             "jump": {"from": x0, "to": self.fits[0][0]},
             "best_run_dir": best.result["run_dir"],
             "objective": misfit({r: best.result[r] for r in RESPONSES}, self.target,
                                 study.calibration.objective),
+            **spread,
+            "holdout": self._holdout(held),
+            "valid": best.result.get("valid"),
         }
+
+    def _holdout(self, held: Step) -> dict:
+        r = held.result
+        out = {"seeds": r.get("seeds"), "status": r["status"],
+               **{k: r.get(k) for k in ("peak_load_kN", "peak_displacement_mm",
+                                        "peak_load_se_kN", "peak_displacement_se_mm",
+                                        "valid_fraction")},
+               "error_percent": {"load": held.errors["peak_load_kN"],
+                                 "displacement": held.errors["peak_displacement_mm"]}}
+        # consistent: the target within two combined standard errors (held-out mean's and the
+        # target's own); a one-packing hold-out has no measured scatter, so it cannot be
+        out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
+            abs(r[k] - self.target[k]) <= 2 * ((r[RESPONSE_SE[k]] or 0.0) ** 2
+                                               + self.target_se[k] ** 2) ** 0.5
+            for k in RESPONSES))
+        return out
+
+
+PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_kN",
+               "peak_displacement_se_mm", "peak_load_cov", "valid", "valid_fraction",
+               "invalid_reason", "members", "seeds", "wall_s", "run_dir",
+               "splitting_strength_MPa")
+
+
+def _public(result: dict) -> dict:
+    """The keys of `pycal run --json` on an ensemble."""
+    return {k: result.get(k) for k in PUBLIC_KEYS}
 
 
 def _jacobian(model: LinearModel, free: list[str]) -> np.ndarray:

@@ -21,32 +21,63 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, sort_keys=True, default=str))
 
 
+def _print_result(name: str, result: dict) -> None:
+    peak = result["peak_load_kN"]
+    where = (f"peak {peak:.4g} kN at {result['peak_displacement_mm']:.4g} mm" if peak
+             else "no peak")
+    print(f"{name}: status {result['status']}, {where}, {result['steps']} steps, "
+          f"{result['wall_s']:.1f} s{' (stored)' if result.get('cached') else ''}")
+    if result.get("quasi_static") is False:
+        print(f"warning: not quasi-static at the peak (platen imbalance "
+              f"{result['imbalance_at_peak']:.1%}, kinetic/work "
+              f"{result['kinetic_to_work_at_peak']:.2%}): lower loading.platen_speed_m_s")
+    if result.get("valid") is False and result["status"] == "ok":
+        print(f"warning: not a valid Brazilian test: {result['invalid_reason']}")
+    if result["reason"]:
+        print(result["reason"], file=sys.stderr)
+
+
 def cmd_run(args) -> int:
-    from .run import run_study
+    from .ensemble import run_ensemble
     from .store import Store
 
     study = load_study(args.study, args.overrides)
-    result = run_study(study, Store())
-    if result.get("run_dir"):
+    from .run import check_runnable
+    check_runnable(study)
+    result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
+                          progress=False)
+    if study.specimen.ensemble == 1 and result.get("run_dir"):
         from .report import plot_run_curve
         result["curve_png"] = str(plot_run_curve(result["run_dir"]))
     if not args.json:
-        peak = result["peak_load_kN"]
-        where = (f"peak {peak:.4g} kN at {result['peak_displacement_mm']:.4g} mm" if peak
-                 else "no peak")
-        print(f"{study.name}: status {result['status']}, {where}, {result['steps']} steps, "
-              f"{result['wall_s']:.1f} s{' (stored)' if result.get('cached') else ''}")
-        if result.get("quasi_static") is False:
-            print(f"warning: not quasi-static at the peak (platen imbalance "
-                  f"{result['imbalance_at_peak']:.1%}, kinetic/work "
-                  f"{result['kinetic_to_work_at_peak']:.2%}): lower loading.platen_speed_m_s")
-        if result["reason"]:
-            print(result["reason"], file=sys.stderr)
-        print(f"run folder: {result['run_dir']}" + (f" (plot: {result['curve_png']})"
-                                                     if result.get("curve_png") else ""))
+        if study.specimen.ensemble == 1:
+            _print_result(study.name, result)
+            print(f"run folder: {result['run_dir']}" + (f" (plot: {result['curve_png']})"
+                                                         if result.get("curve_png") else ""))
+        else:
+            for m in result["members"]:
+                peak = m["peak_load_kN"]
+                print(f"  seed {m['seed']}: {m['status']}, "
+                      + (f"peak {peak:.4g} kN at {m['peak_displacement_mm']:.4g} mm"
+                         if peak else "no peak")
+                      + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
+                      + f"  {m['run_dir']}")
+            cov = result["peak_load_cov"]
+            print(f"{study.name}: ensemble of {result['ensemble']}, status {result['status']}: "
+                  f"peak {_num(result['peak_load_kN'])} +- {_num(result['peak_load_se_kN'])} kN "
+                  f"(se; CoV {'-' if cov is None else format(cov, '.0%')}) at "
+                  f"{_num(result['peak_displacement_mm'])} +- "
+                  f"{_num(result['peak_displacement_se_mm'])} mm; "
+                  f"{result['valid_fraction']:.0%} valid; {result['wall_s']:.1f} s")
+            if result["reason"]:
+                print(result["reason"], file=sys.stderr)
     else:
         _print_json(result)
     return 0 if result["status"] in ("ok", "no_peak") else 1
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.4g}"
 
 
 def cmd_render(args) -> int:
@@ -168,7 +199,8 @@ def cmd_calibrate(args) -> int:
     cal = Calibration(study, store, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.json)
     summary = cal.run(args.iterations)
-    key = state_hash({"run": run_state(study), "steps": study.steps, "fixed": study.fixed,
+    key = state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
+                      "steps": study.steps, "fixed": study.fixed,
                       "constraints": [c.text for c in study.constraints],
                       "target": str(study.target), "calibration": str(study.calibration),
                       "iterations": args.iterations})
@@ -177,14 +209,26 @@ def cmd_calibrate(args) -> int:
     if args.json:
         _print_json(summary)
     else:
-        e = summary["error_percent"]
-        print(f"{study.name}: estimate " + ", ".join(f"{p}={v:.4g}" for p, v in
-                                                      summary["estimate"].items()))
-        print(f"verified {summary['verified']['peak_load_kN']:.4g} kN at "
-              f"{summary['verified']['peak_displacement_mm']:.4g} mm; errors load "
-              f"{e['load']:.2f} %, displacement {e['displacement']:.2f} %; "
-              f"{summary['runs']} LAMMPS runs, {summary['iterations']} iterations, "
-              f"{summary['wall_s']:.0f} s")
+        e, v, h = summary["error_percent"], summary["verified"], summary["holdout"]
+        n = study.specimen.ensemble
+        print(f"{study.name}: estimate " + ", ".join(
+            f"{p}={val:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if (iv := summary["interval"].get(
+                p)) else " (not identified)" if p in summary["interval"] else "")
+            for p, val in summary["estimate"].items()))
+        print(f"verified ({n}-packing mean) {v['peak_load_kN']:.4g} +- "
+              f"{_num(v['peak_load_se_kN'])} kN at {v['peak_displacement_mm']:.4g} +- "
+              f"{_num(v['peak_displacement_se_mm'])} mm; errors load {e['load']:.2f} %, "
+              f"displacement {e['displacement']:.2f} %; {summary['runs']} LAMMPS runs, "
+              f"{summary['iterations']} iterations, {summary['wall_s']:.0f} s")
+        print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}): "
+              f"{_num(h['peak_load_kN'])} +- {_num(h['peak_load_se_kN'])} kN at "
+              f"{_num(h['peak_displacement_mm'])} +- {_num(h['peak_displacement_se_mm'])} mm; "
+              f"errors load {h['error_percent']['load']:.1f} %, displacement "
+              f"{h['error_percent']['displacement']:.1f} %; "
+              f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
+        if summary.get("valid") is False:
+            print(f"warning: the verified point is not a valid test on every packing: "
+                  f"{v['invalid_reason']}")
         print(f"report: {report}")
     return 0 if summary["converged"] else 1
 
@@ -208,6 +252,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study")
     _add_set(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel runs of an ensemble's packings (default: one per core)")
+    p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("render", help="write a deck runnable with `lmp -in in.brazilian`")
     p.add_argument("study")

@@ -1,10 +1,12 @@
 """Linear response coefficients from a one-at-a-time table (the paper's Table 3).
 
 For each parameter, least-squares lines of peak load and of peak displacement against it, over
-the rows where every other parameter sits at X0. A slope whose R^2 is below the threshold is set
-to 0 (the paper's rule: the parameter is deemed to have no effect). The constants follow the
-paper: a0 = F(X0) - sum a_i X0_i, b0 likewise. Pure functions of tables: no LAMMPS needed, so a
-PFC or YADE user's sweep in the same columns fits the same way.
+the rows where every other parameter sits at X0. Rows that are ensemble means carry standard
+errors: the lines are then weighted by 1 / se^2, and each slope gets a standard error (from the
+errors, scaled up by the scatter about the line when that is larger). A slope whose R^2 is below
+the threshold is set to 0 (the paper's rule: the parameter is deemed to have no effect). The
+constants follow the paper: a0 = F(X0) - sum a_i X0_i, b0 likewise. Pure functions of tables:
+no LAMMPS needed, so a PFC or YADE user's sweep in the same columns fits the same way.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from .study import PARAMETERS, StudyError
 
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
+RESPONSE_SE = {"peak_load_kN": "peak_load_se_kN", "peak_displacement_mm": "peak_displacement_se_mm"}
 RESULT_COLUMNS = [*PARAMETERS, *RESPONSES]
 
 
@@ -32,17 +35,22 @@ class Fit:
     intercepts: dict            # response -> a0 / b0
     at_x0: dict                 # response -> value at X0
     threshold: float
-    points: dict = field(default_factory=dict)   # parameter -> (x, F, d) arrays, for plots
+    slope_se: dict = field(default_factory=dict)  # response -> parameter -> standard error
+    at_x0_se: dict = field(default_factory=dict)  # response -> standard error at X0
+    points: dict = field(default_factory=dict)   # parameter -> (x, F, d, se_F, se_d), for plots
 
     def as_json(self) -> dict:
         return {"coefficients": self.coefficients, "r2": self.r2, "intercepts": self.intercepts,
-                "slopes_fitted": self.slopes, "x0": self.x0, "at_x0": self.at_x0,
-                "r2_threshold": self.threshold}
+                "slopes_fitted": self.slopes, "slope_se": self.slope_se, "x0": self.x0,
+                "at_x0": self.at_x0, "at_x0_se": self.at_x0_se, "r2_threshold": self.threshold}
 
 
 def read_results_csv(path: Path) -> list[dict]:
     """A sweep table: columns E_c..tau_c, peak_load_kN, peak_displacement_mm, optional status
-    (rows not `ok` are left out)."""
+    (rows not `ok` are left out), optional standard errors (peak_load_se_kN,
+    peak_displacement_se_mm) and an optional `seed` column: several packings' rows per state
+    point, averaged here into the mean and its standard error (a state point with a member
+    that is not ok is left out whole, so every mean is over the same seeds)."""
     path = Path(path)
     if not path.is_file():
         raise StudyError(path, "file", "does not exist")
@@ -52,33 +60,70 @@ def read_results_csv(path: Path) -> list[dict]:
         missing = [c for c in RESULT_COLUMNS if c not in header]
         if missing:
             raise StudyError(path, missing[0], f"missing column; need {','.join(RESULT_COLUMNS)}")
+        extra = [c for c in ("seed", *RESPONSE_SE.values()) if c in header]
         rows = []
         for n, row in enumerate(reader, start=2):
-            if "status" in row and row["status"] not in ("ok", None):
+            ok = "status" not in row or row["status"] in ("ok", None)
+            if not ok and "seed" not in header:
                 continue
-            parsed = {}
-            for c in RESULT_COLUMNS:
+            parsed = {"ok": ok}
+            for c in (*RESULT_COLUMNS, *extra):
+                if not ok and c in RESPONSES:
+                    continue
                 try:
-                    parsed[c] = float(row[c])
+                    parsed[c] = float(row[c]) if (row[c] or c not in RESPONSE_SE.values()) \
+                        else 0.0
                 except (TypeError, ValueError):
                     raise StudyError(path, f"line {n}, column {c}",
                                      f"not a number: {row[c]!r}") from None
                 if not math.isfinite(parsed[c]):
                     raise StudyError(path, f"line {n}, column {c}", "must be finite")
             rows.append(parsed)
+    if "seed" in header:
+        rows = _ensemble_means(rows)
+    rows = [r for r in rows if r.pop("ok")]
     if not rows:
         raise StudyError(path, "rows", "no usable rows (status ok with numbers)")
     return rows
 
 
-def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
-    """slope, intercept, R^2 (a flat response, zero variance, has R^2 = 0)."""
-    slope, intercept = np.polyfit(x, y, 1)
-    ss_tot = float(np.sum((y - y.mean()) ** 2))
-    if ss_tot <= 1e-24 * max(1.0, float(np.mean(y**2))):
-        return 0.0, float(y.mean()), 0.0
-    ss_res = float(np.sum((y - (slope * x + intercept)) ** 2))
-    return float(slope), float(intercept), max(0.0, 1.0 - ss_res / ss_tot)
+def _ensemble_means(rows: list[dict]) -> list[dict]:
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(tuple(r[p] for p in PARAMETERS), []).append(r)
+    out = []
+    for key, members in groups.items():
+        row = {**dict(zip(PARAMETERS, key, strict=True)), "ok": all(m["ok"] for m in members),
+               "ensemble": len(members)}
+        if row["ok"]:
+            for resp in RESPONSES:
+                v = np.array([m[resp] for m in members])
+                row[resp] = float(v.mean())
+                row[RESPONSE_SE[resp]] = (float(v.std(ddof=1) / math.sqrt(len(v)))
+                                          if len(v) > 1 else 0.0)
+        out.append(row)
+    return out
+
+
+def _line(x: np.ndarray, y: np.ndarray, se: np.ndarray | None = None):
+    """slope, intercept, R^2 and the slope's standard error; weighted by 1 / se^2 when every
+    row has a standard error (ensemble means). A flat response has R^2 = 0."""
+    weighted = se is not None and np.all(se > 0)
+    w = 1.0 / se**2 if weighted else np.ones_like(y)
+    xm, ym = np.average(x, weights=w), np.average(y, weights=w)
+    sxx = float(np.sum(w * (x - xm) ** 2))
+    slope = float(np.sum(w * (x - xm) * (y - ym)) / sxx)
+    intercept = ym - slope * xm
+    ss_tot = float(np.sum(w * (y - ym) ** 2))
+    ss_res = float(np.sum(w * (y - (slope * x + intercept)) ** 2))
+    dof = max(len(x) - 2, 1)
+    # known errors: 1 / sum w (x - xm)^2, scaled up when the scatter about the line exceeds
+    # them (a rough response); unweighted: the residual variance
+    scale = max(1.0, ss_res / dof) if weighted else ss_res / dof
+    slope_se = math.sqrt(scale / sxx)
+    if ss_tot <= 1e-24 * max(1.0, float(np.mean(y**2))) * float(np.sum(w)):
+        return 0.0, float(ym), 0.0, slope_se
+    return slope, float(intercept), max(0.0, 1.0 - ss_res / ss_tot), slope_se
 
 
 def _close(a: float, b: float) -> bool:
@@ -90,6 +135,7 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
     """Fit each parameter's line over the rows where the others sit at X0."""
     coefficients = {r: {p: 0.0 for p in PARAMETERS} for r in RESPONSES}
     slopes = {r: {} for r in RESPONSES}
+    slope_se = {r: {} for r in RESPONSES}
     r2 = {r: {} for r in RESPONSES}
     points = {}
     centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
@@ -101,40 +147,50 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
             raise StudyError(source, p, f"fewer than two values of {p} with the other "
                                         "parameters at X0: not a one-at-a-time table around "
                                         "the study's initial values")
-        points[p] = (xs, *(np.array([row[r] for row in sel]) for r in RESPONSES))
+        ys = [np.array([row[r] for row in sel]) for r in RESPONSES]
+        ses = [np.array([row.get(RESPONSE_SE[r], 0.0) or 0.0 for row in sel]) for r in RESPONSES]
+        points[p] = (xs, *ys, *ses)
         for k, resp in enumerate(RESPONSES):
-            slope, _, rr = _line(xs, points[p][1 + k])
-            slopes[resp][p], r2[resp][p] = slope, rr
+            slope, _, rr, se = _line(xs, ys[k], ses[k])
+            slopes[resp][p], r2[resp][p], slope_se[resp][p] = slope, rr, se
             coefficients[resp][p] = slope if rr >= threshold else 0.0
-    at_x0 = {}
+    at_x0, at_x0_se = {}, {}
     for resp in RESPONSES:
         if centre:
             at_x0[resp] = float(np.mean([row[resp] for row in centre]))
+            at_x0_se[resp] = float(np.mean([row.get(RESPONSE_SE[resp], 0.0) or 0.0
+                                            for row in centre]))
         else:     # no centre row: the mean of each line's value at X0
             at_x0[resp] = float(np.mean([np.polyval(np.polyfit(points[p][0], points[p][
                 1 + RESPONSES.index(resp)], 1), x0[p]) for p in parameters]))
+            at_x0_se[resp] = 0.0
     intercepts = {resp: at_x0[resp] - sum(coefficients[resp][p] * x0[p] for p in PARAMETERS)
                   for resp in RESPONSES}
     return Fit(x0=dict(x0), coefficients=coefficients, slopes=slopes, r2=r2,
-               intercepts=intercepts, at_x0=at_x0, threshold=threshold, points=points)
+               intercepts=intercepts, at_x0=at_x0, threshold=threshold, slope_se=slope_se,
+               at_x0_se=at_x0_se, points=points)
 
 
 def fit_markdown(fit: Fit, parameters: list[str]) -> str:
-    lines = ["| parameter | a_i (kN per unit) | R^2 (load) | b_i (mm per unit) | R^2 (disp.) |",
-             "|---|---:|---:|---:|---:|"]
+    lines = ["| parameter | a_i (kN per unit) | fitted +- se | R^2 (load) | b_i (mm per unit) | "
+             "fitted +- se | R^2 (disp.) |", "|---|---:|---:|---:|---:|---:|---:|"]
     for p in parameters:
-        lines.append(f"| {p} | {fit.coefficients['peak_load_kN'][p]:.6g} | "
-                     f"{fit.r2['peak_load_kN'][p]:.3f} | "
-                     f"{fit.coefficients['peak_displacement_mm'][p]:.6g} | "
-                     f"{fit.r2['peak_displacement_mm'][p]:.3f} |")
-    lines.append(f"| constant | a0 = {fit.intercepts['peak_load_kN']:.6g} | | "
-                 f"b0 = {fit.intercepts['peak_displacement_mm']:.6g} | |")
+        cells = []
+        for r in RESPONSES:
+            se = fit.slope_se.get(r, {}).get(p)
+            cells.append(f"{fit.coefficients[r][p]:.6g} | {fit.slopes[r][p]:.4g} +- "
+                         f"{'-' if se is None else format(se, '.2g')} | {fit.r2[r][p]:.3f}")
+        lines.append(f"| {p} | {cells[0]} | {cells[1]} |")
+    lines.append(f"| constant | a0 = {fit.intercepts['peak_load_kN']:.6g} | | | "
+                 f"b0 = {fit.intercepts['peak_displacement_mm']:.6g} | | |")
     lines.append("")
     lines.append(f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json).")
     return "\n".join(lines) + "\n"
 
 
-def plot_fit(fit: Fit, parameters: list[str], path: Path) -> None:
+def plot_fit(fit: Fit, parameters: list[str], path: Path, members: list | None = None) -> None:
+    """The regression scatters: ensemble means with their standard errors, each packing's
+    own peak as a small grey point beside them (`members`: rows with a seed), the lines."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -145,8 +201,13 @@ def plot_fit(fit: Fit, parameters: list[str], path: Path) -> None:
         xs = fit.points[p][0]
         for i, resp in enumerate(RESPONSES):
             ax = axes[i][j]
-            ys = fit.points[p][1 + i]
-            ax.plot(xs, ys, "o", color="C0")
+            ys, se = fit.points[p][1 + i], fit.points[p][3 + i]
+            for m in members or []:
+                if m.get("status") == "ok" and all(
+                        _close(m[q], fit.x0[q]) for q in PARAMETERS if q != p):
+                    ax.plot(m[p], m[resp], ".", color="0.6", ms=4)
+            ax.errorbar(xs, ys, yerr=se if np.any(se > 0) else None, fmt="o", color="C0",
+                        capsize=3)
             grid = np.linspace(xs.min(), xs.max(), 10)
             slope = fit.slopes[resp][p]
             ax.plot(grid, fit.at_x0[resp] + slope * (grid - fit.x0[p]),
@@ -175,7 +236,8 @@ def load_fit_json(path: Path) -> Fit:
         return Fit(x0=data["x0"], coefficients=data["coefficients"],
                    slopes=data.get("slopes_fitted", data["coefficients"]), r2=data["r2"],
                    intercepts=data["intercepts"], at_x0=data.get("at_x0", {}),
-                   threshold=data.get("r2_threshold", 0.7))
+                   threshold=data.get("r2_threshold", 0.7), slope_se=data.get("slope_se", {}),
+                   at_x0_se=data.get("at_x0_se", {}))
     except FileNotFoundError:
         raise StudyError(path, "file", "does not exist") from None
     except (json.JSONDecodeError, KeyError, TypeError) as exc:

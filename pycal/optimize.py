@@ -154,3 +154,43 @@ def estimate_markdown(est: Estimate, x0: dict, free: list[str]) -> str:
                   f"{est.predicted['peak_displacement_mm']:.4g} mm; objective "
                   f"{est.objective:.3g}; {est.message}."]
     return "\n".join(lines) + "\n"
+
+
+IDENTIFIED_SINGULAR_RATIO = 0.05   # directions weaker than this (of the strongest) are not pinned
+IDENTIFIED_PROJECTION = 0.9        # a parameter is pinned when 90 % of it lies in pinned directions
+Z95 = 1.959964
+
+
+def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, target: dict,
+                response_se: dict, slope_se: dict | None = None, x0: dict | None = None) -> dict:
+    """95 % intervals of the estimate `x` and which parameters the data pins.
+
+    The scaled response matrix M = W J S (W = 1 / target, S = steps, J the fitted slopes over
+    the free parameters) has at most two non-zero singular values for two targets: the
+    directions with a singular value above IDENTIFIED_SINGULAR_RATIO of the largest are pinned
+    by the data. A parameter is `identified` when its unit vector lies (to IDENTIFIED_PROJECTION)
+    in the pinned directions; others get no interval (the data cannot tell). The response
+    uncertainty (`response_se`: the target's and the ensemble's standard errors, combined by the
+    caller, plus the fitted slopes' errors times the distance from the fit centre) maps back
+    through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S."""
+    w = np.array([1.0 / abs(target[r]) for r in RESPONSES])
+    s = np.array([abs(steps[p]) for p in free])
+    jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+    m = w[:, None] * jac * s[None, :]
+    u, sv, vt = np.linalg.svd(m, full_matrices=False)
+    pinned = sv > IDENTIFIED_SINGULAR_RATIO * sv.max() if sv.max() > 0 else sv > 0
+    var_y = np.array([response_se[r] ** 2 for r in RESPONSES], dtype=float)
+    if slope_se and x0:
+        var_y += np.array([sum((slope_se[r].get(p, 0.0) * (x[p] - x0[p])) ** 2 for p in free)
+                           for r in RESPONSES])
+    ur, vr, svr = u[:, pinned], vt[pinned].T, sv[pinned]
+    cov_z = vr @ np.diag(1 / svr) @ ur.T @ np.diag(w**2 * var_y) @ ur @ np.diag(1 / svr) @ vr.T
+    cov_x = cov_z * np.outer(s, s)
+    projection = np.sqrt(np.sum(vr**2, axis=1)) if len(svr) else np.zeros(len(free))
+    identified = {p: bool(projection[k] >= IDENTIFIED_PROJECTION) for k, p in enumerate(free)}
+    interval = {p: ([x[p] - Z95 * math.sqrt(cov_x[k, k]), x[p] + Z95 * math.sqrt(cov_x[k, k])]
+                    if identified[p] else None) for k, p in enumerate(free)}
+    combinations = [" + ".join(f"{v:.2f} {p}" for v, p in zip(vt[i], free, strict=True)
+                               if abs(v) >= 0.05) for i in range(len(sv)) if pinned[i]]
+    return {"interval": interval, "identified": identified,
+            "singular_values": [float(v) for v in sv], "pinned_combinations": combinations}

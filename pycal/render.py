@@ -27,6 +27,22 @@ DATA_NAME = "specimen.data"
 BONDS_NAME = "bonds.lmp"        # bond_coeff lines, included by the deck
 SAFE_TEXT = re.compile(r"^[A-Za-z0-9_.-]*$")
 SNAPSHOTS_PER_OUTPUT = 10     # bond-state snapshots (crack classification) every 10 samples
+# the displacement at the splitting load is about PEAK_LAW * D * sigma_c / E_c (measured on C35
+# and the small disc, README "Loading rate"): it sets the loading rate and the run's length
+PEAK_LAW = 2.1
+MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
+
+
+def expected_peak_mm(study: Study) -> float:
+    m = study.initial
+    return PEAK_LAW * study.specimen.diameter_mm * m.sigma_c / (m.E_c * 1e3)
+
+
+def max_displacement_mm(study: Study) -> float:
+    """The run's displacement limit: the study's, or ten times the expected peak's."""
+    if study.loading.max_displacement_mm is not None:
+        return study.loading.max_displacement_mm
+    return MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study)
 
 
 class Number(str):
@@ -97,7 +113,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
     type_of, types = bond_types(packing, study.numerics.bond_types)
     disc_r = packing.disc_radius_m
     r_max = float(packing.r_m.max())
-    reach = max(0.15 * 2 * disc_r, study.loading.max_displacement_mm * 1e-3 + 4 * r_max)
+    reach = max(0.15 * 2 * disc_r, max_displacement_mm(study) * 1e-3 + 4 * r_max)
     jaw_radius_m = study.loading.jaw_radius_ratio * disc_r
     jaw_top, jaw_bottom = packing.jaw_centres_m(jaw_radius_m)
     ctx = {
@@ -114,7 +130,9 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "specimen_hash": specimen_hash(study.specimen),
         "box_lo_m": -1.6 * disc_r, "box_hi_m": 1.6 * disc_r, "box_z_m": r_max,
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
-        "density_kg_m3": study.specimen.density_kg_m3,
+        "density_kg_m3": study.specimen.density_kg_m3, "peak_law": PEAK_LAW,
+        "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "diameter_m": 2 * disc_r,
     }
     ctx.update(data_tables(packing, type_of))
     return ctx

@@ -169,38 +169,118 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
     return counts
 
 
+def _plot_band(result: dict, target: dict, path: Path) -> None:
+    """Every member's curve at the estimate, their mean and its +- 1 sd band, the target."""
+    plt = _plt()
+    curves = [load_curve(m.get("run_dir")) for m in result.get("members", [])]
+    curves = [c for c in curves if len(c)]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    if curves:
+        grid = np.linspace(0, min(c[-1, 0] for c in curves), 200)
+        loads = np.array([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
+        for c, m in zip(curves, result["members"], strict=False):
+            ax.plot(c[:, 0], c[:, 1], color="0.7", lw=0.8)
+            ax.plot(m["peak_displacement_mm"], m["peak_load_kN"], "o", color="0.5", ms=3)
+        mean, sd = loads.mean(axis=0), loads.std(axis=0)
+        ax.fill_between(grid, mean - sd, mean + sd, color="C0", alpha=0.25, label="mean +- 1 sd")
+        ax.plot(grid, mean, color="C0", lw=2, label=f"mean of {len(curves)} packings")
+    ax.plot([target["peak_displacement_mm"]], [target["peak_load_kN"]], "r*", ms=14,
+            label="target peak")
+    ax.set_xlabel("jaw displacement (mm)")
+    ax.set_ylabel("load (kN)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def se_against_n(result: dict) -> list[dict]:
+    """Running mean of the first n members and the standard error an n-packing ensemble has
+    (the full ensemble's sd / sqrt(n)), for n = 1 .. N."""
+    peaks = [m["peak_load_kN"] for m in result.get("members", []) if m.get("peak_load_kN")]
+    if len(peaks) < 2:
+        return []
+    sd = float(np.std(peaks, ddof=1))
+    mean = float(np.mean(peaks))
+    return [{"n": n, "running_mean_kN": float(np.mean(peaks[:n])),
+             "se_kN": sd / np.sqrt(n), "se_percent": 100 * sd / np.sqrt(n) / mean}
+            for n in range(1, len(peaks) + 1)]
+
+
 def write_report(cal, summary: dict, folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     study = cal.study
     free = study.free()
     _plot_curves(cal, folder / "curves.png")
     _plot_history(cal, folder / "history.png")
-    centre, steps, fit, rows = cal.fits[0]
-    plot_fit(fit, free, folder / "fit.png")
+    centre, steps, fit, rows, members = cal.fits[0]
+    plot_fit(fit, free, folder / "fit.png", members)
     best = cal.best()
     cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
     target = cal.target
+    n = study.specimen.ensemble
+    hold = summary["holdout"]
     lines = [f"# Calibration of `{study.name}`", "",
-             f"Target: peak load {target['peak_load_kN']} kN at "
-             f"{target['peak_displacement_mm']} mm; objective `{study.calibration.objective}`; "
-             f"tolerance {study.calibration.tolerance_percent} %.", "",
+             f"Target: peak load {target['peak_load_kN']:.4g} kN at "
+             f"{target['peak_displacement_mm']:.4g} mm; objective "
+             f"`{study.calibration.objective}`; tolerance "
+             f"{study.calibration.tolerance_percent} %; ensemble of {n} packing(s) (seeds "
+             f"{', '.join(map(str, best.result.get('seeds') or []))}).", "",
+             f"**Held out** (seeds {', '.join(map(str, hold['seeds'] or []))}, never used in "
+             f"the calibration): {_fmt(hold['peak_load_kN'])} +- "
+             f"{_fmt(hold['peak_load_se_kN'])} kN at {_fmt(hold['peak_displacement_mm'])} +- "
+             f"{_fmt(hold['peak_displacement_se_mm'])} mm, errors "
+             f"{hold['error_percent']['load']:.1f} % (load) and "
+             f"{hold['error_percent']['displacement']:.1f} % (displacement); "
+             f"{'consistent' if hold['consistent'] else 'NOT consistent'} with the target "
+             "within two combined standard errors.", "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
-             f"{summary['error_percent']['displacement']:.2f} %, after "
+             f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
+             f"bound held: load by the {summary['stopped_by']['peak_load_kN']}, displacement "
+             f"by the {summary['stopped_by']['peak_displacement_mm']}), after "
              f"{summary['iterations']} iteration(s) and {summary['runs']} LAMMPS runs "
              f"({summary['wall_s']:.0f} s wall).", "",
              "## Estimate (the Table 4 analogue)", "",
-             "| parameter | unit | initial X0 | after jump | estimate |",
-             "|---|---|---:|---:|---:|"]
+             "| parameter | unit | initial X0 | after jump | estimate | 95 % interval |",
+             "|---|---|---:|---:|---:|---|"]
     for p in PARAMETERS:
+        iv = summary["interval"].get(p)
+        cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else
+                "not identified" if p in summary["interval"] else "fixed")
         lines.append(f"| {p} | {PARAMETER_UNITS[p]} | {summary['jump']['from'][p]:.5g} | "
-                     f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} |")
+                     f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} | {cell} |")
+    lines += ["", "Singular values of the scaled response matrix: "
+              f"{', '.join(f'{v:.3g}' for v in summary['singular_values'])}; the data pins "
+              f"{'; '.join(summary['pinned_combinations']) or 'nothing'} (step units). "
+              "Intervals propagate the ensemble's and the target's standard errors and the "
+              "slopes' errors through the fitted model; a parameter outside the pinned "
+              "directions has no interval.", ""]
+    v = summary["verified"]
     lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
               f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
-              f"| verified | {summary['verified']['peak_load_kN']:.4g} | "
-              f"{summary['verified']['peak_displacement_mm']:.4g} |",
+              f"| verified ({n}-packing mean +- se) | {v['peak_load_kN']:.4g} +- "
+              f"{_fmt(v['peak_load_se_kN'])} | {v['peak_displacement_mm']:.4g} +- "
+              f"{_fmt(v['peak_displacement_se_mm'])} |",
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
+    if n > 1:
+        _plot_band(best.result, target, folder / "band.png")
+        lines += ["## The ensemble at the estimate", "",
+                  "Each packing's curve (grey), the mean and +- 1 sd:", "",
+                  "![band](band.png)", "",
+                  "| packing seed | status | peak load (kN) | displacement (mm) | valid |",
+                  "|---:|---|---:|---:|---|"]
+        lines += [f"| {m['seed']} | {m['status']} | {_fmt(m['peak_load_kN'])} | "
+                  f"{_fmt(m['peak_displacement_mm'])} | {m['valid']} |"
+                  for m in best.result["members"]]
+        lines += ["", "Standard error of the mean peak load against the number of packings "
+                  "(the full ensemble's sd / sqrt(n)):", "",
+                  "| n | running mean (kN) | se (kN) | se (%) |", "|---:|---:|---:|---:|"]
+        lines += [f"| {r['n']} | {r['running_mean_kN']:.4g} | {r['se_kN']:.3g} | "
+                  f"{r['se_percent']:.1f} |" for r in se_against_n(best.result)]
+        lines.append("")
     jump_runs = sum(1 for s in cal.history if s.kind == "jump")
     lines += ["## The physics jump", "",
               f"The run at X0 peaked at {cal.history[0].result['peak_load_kN']:.4g} kN, "

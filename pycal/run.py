@@ -42,6 +42,9 @@ IMBALANCE_LIMIT = 0.05
 KINETIC_RATIO_LIMIT = 0.01
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
 STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
+# bump when the reading of a run (status, peak, validity in this module and validity.py)
+# changes: it is part of the run key, so stored results are never read with stale rules
+POSTPROCESS_VERSION = 4
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -57,7 +60,7 @@ def run_state(study: Study) -> dict:
             "density_kg_m3": study.specimen.density_kg_m3,
             "microparameters": study.initial.as_dict(), "loading": asdict(study.loading),
             "numerics": numerics, "templates": template_hash(),
-            "lammps": lammps_info(), "pycal": __version__}
+            "lammps": lammps_info(), "pycal": __version__, "postprocess": POSTPROCESS_VERSION}
 
 
 def run_key(study: Study) -> str:
@@ -130,6 +133,9 @@ def _log_facts(folder: Path) -> dict:
     dt = re.findall(r"^timestep\s+([\d.eE+-]+)\s*$", text, re.M)
     if dt:
         facts["timestep_s"] = float(dt[-1])
+    loading = re.findall(r"^pycal: platen_speed_m_s (\S+) max_disp_mm (\S+)", text, re.M)
+    if loading:
+        facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(float, loading[-1])
     loops = re.findall(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", text)
     if loops:
         facts["loop_s"], facts["steps"] = float(loops[-1][0]), int(loops[-1][1])
@@ -162,7 +168,8 @@ def _read_dump_blocks(path: Path):
             i += 1
 
 
-def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -> np.ndarray:
+def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float,
+                    speed_m_s: float) -> np.ndarray:
     """Broken bonds as rows (x_mm, y_mm, displacement_mm, mode) with mode 0 tensile, 1 shear.
 
     LAMMPS breaks a bond when Fr/F_rc + |Fs|/F_sc + |Tb|/T_bc >= 1 (twist is inert in 2D). A
@@ -219,7 +226,7 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float) -
                 shear_share = shear / (tau * bt.area_m2)
                 mode = int(shear_share > tensile_share)
         out.append((x_m * 1e3, y_m * 1e3,
-                    step_broken * dt_s * study.loading.platen_speed_m_s * 1e3, mode))
+                    step_broken * dt_s * speed_m_s * 1e3, mode))
     return np.array(out)
 
 
@@ -249,7 +256,7 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
     if curve[-1, 1] < (1 - study.loading.drop_fraction) * curve[peak, 1] and peak > 0:
         return "ok", ""
     return "no_peak", (f"no drop of {study.loading.drop_fraction:.0%} below the peak before "
-                       f"{study.loading.max_displacement_mm} mm")
+                       f"{facts.get('max_displacement_mm', 0):.4g} mm")
 
 
 def _summary(curve: np.ndarray) -> dict:
@@ -266,7 +273,9 @@ def _summary(curve: np.ndarray) -> dict:
         window = curve[max(0, peak - 2): peak + 1]
     imbalance = abs(float(np.mean(window[:, 2]) - np.mean(window[:, 3]))) / max(
         abs(float(np.mean(window[:, 1]))), 1e-30)
-    kinetic_ratio = curve[peak, 4] / work_to_peak if work_to_peak > 0 else 0.0
+    # kinetic energy while loading: the window's median, so the burst of the split itself (at
+    # the peak sample) does not count as inertia of the loading
+    kinetic_ratio = float(np.median(window[:, 4])) / work_to_peak if work_to_peak > 0 else 0.0
     rise = curve[: peak + 1]
     sel = (rise[:, 1] >= 0.1 * load) & (rise[:, 1] <= 0.5 * load)
     slope = float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
@@ -300,8 +309,9 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     status, reason = _status(outcome, message, curve, study, facts)
     if status in ("failed", "unstable") and outcome != "done":
         reason = f"{reason}\n--- last lines of log.lammps ---\n{_tail(scratch / 'log.lammps')}"
-    dt_s = facts.get("timestep_s")
-    cracks = classify_breaks(scratch, study, packing, dt_s) if dt_s else np.empty((0, 4))
+    dt_s, speed = facts.get("timestep_s"), facts.get("platen_speed_m_s")
+    cracks = (classify_breaks(scratch, study, packing, dt_s, speed) if dt_s and speed
+              else np.empty((0, 4)))
     for name in ("bonds.dump", "atoms.dump"):        # snapshots served their purpose
         (scratch / name).unlink(missing_ok=True)
     _write_csv(scratch / "curve.csv", "displacement_mm,load_kN,top_kN,bottom_kN,kinetic_J",
@@ -315,7 +325,8 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         "splitting_strength_MPa": 2 * peak_n / (np.pi * diameter_m * thickness_m) / 1e6,
         **assess(curve, cracks, packing.disc_radius_m * 1e3, status,
                  summary.get("quasi_static")),
-        "platens": study.loading.platens, "wall_s": round(wall_s, 3),
+        "platens": study.loading.platens, "platen_speed_m_s": speed,
+        "max_displacement_mm": facts.get("max_displacement_mm"), "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),
         "broken_tensile": int((cracks[:, 3] == 0).sum()) if len(cracks) else 0,

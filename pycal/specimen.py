@@ -71,7 +71,9 @@ class Packing:
 
 
 def specimen_hash(spec: Specimen) -> str:
-    state = {"specimen": asdict(spec), "packing_version": PACKING_VERSION}
+    """One packing's key: the ensemble size is not part of it (members are cached by seed)."""
+    fields = {k: v for k, v in asdict(spec).items() if k != "ensemble"}
+    state = {"specimen": fields, "packing_version": PACKING_VERSION}
     return hashlib.sha256(json.dumps(state, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -41,6 +41,7 @@ class Specimen:
     density_kg_m3: float = 2400.0
     seed: int = 1
     bond_gap_ratio: float = 0.1       # bond neighbours closer than this times radius_min
+    ensemble: int = 1                 # packings per state point: seeds seed .. seed + N - 1
 
 
 PLATENS = ("jaws", "flat")
@@ -50,10 +51,14 @@ PLATENS = ("jaws", "flat")
 class Loading:
     platens: str = "jaws"             # ISRM curved jaws, or "flat": the paper's rigid walls
     jaw_radius_ratio: float = 1.5     # jaw radius over disc radius (ISRM: 1.5)
-    platen_speed_m_s: float = 0.2     # closing speed of the jaw gap (each jaw half of it)
+    platen_speed_m_s: float | None = None   # closing speed of the jaw gap (each jaw half of
+                                      # it); None: from the scene, see transit_times
+    transit_times: float = 40.0       # time to the expected peak, in wave transit times across
+                                      # the disc: the quasi-static margin (README "Loading rate")
     drop_fraction: float = 0.3        # stop once the load fell this far below its maximum: the
                                       # split (README "What the peak means": measured)
-    max_displacement_mm: float = 3.0  # ... or at this jaw displacement
+    max_displacement_mm: float | None = None  # ... or at this jaw displacement; None: ten
+                                      # times the expected peak displacement
 
 
 @dataclass(frozen=True)
@@ -96,10 +101,20 @@ class Constraint:
 
 @dataclass(frozen=True)
 class Target:
-    peak_load_kN: float
+    peak_load_kN: float               # the lab's value, or the mean of several specimens'
     peak_displacement_mm: float
     curve: tuple = ()                 # ((displacement_mm, load_kN), ...), strictly increasing
     error_displacements_mm: tuple = ()
+    peak_load_se_kN: float = 0.0      # uncertainty of the target value: the lab's scatter sd
+    peak_displacement_se_mm: float = 0.0  # for one specimen, sd / sqrt(n) for n specimens
+
+    def values(self) -> dict:
+        return {"peak_load_kN": self.peak_load_kN,
+                "peak_displacement_mm": self.peak_displacement_mm}
+
+    def errors(self) -> dict:
+        return {"peak_load_kN": self.peak_load_se_kN,
+                "peak_displacement_mm": self.peak_displacement_se_mm}
 
 
 @dataclass(frozen=True)
@@ -108,6 +123,7 @@ class Calibration:
     r2_threshold: float = 0.7
     tolerance_percent: float = 2.0
     iterations: int = 4
+    holdout: int = 0                  # fresh packings for the held-out check (0: the ensemble's N)
 
 
 @dataclass(frozen=True)
@@ -187,11 +203,12 @@ _SECTION_RULES = {
         "radius_min_mm": dict(positive=True), "radius_max_mm": dict(positive=True),
         "porosity": dict(lo=0, hi=1, open_lo=True, open_hi=True),
         "density_kg_m3": dict(positive=True), "seed": dict(integer=True, nonnegative=True),
-        "bond_gap_ratio": dict(nonnegative=True, hi=1.0)}),
+        "bond_gap_ratio": dict(nonnegative=True, hi=1.0),
+        "ensemble": dict(integer=True, lo=1, hi=64)}),
     "loading": (Loading, {
         "platens": dict(choices=PLATENS),
         "jaw_radius_ratio": dict(lo=1, open_lo=True),
-        "platen_speed_m_s": dict(positive=True),
+        "platen_speed_m_s": dict(positive=True), "transit_times": dict(positive=True),
         "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
         "max_displacement_mm": dict(positive=True)}),
     "numerics": (Numerics, {
@@ -351,11 +368,29 @@ def read_curve_csv(path: Path, file, key) -> tuple:
     return tuple(points)
 
 
+def _target_value(file, key, raw, sd_raw, sd_key) -> tuple[float, float]:
+    """A target value and its uncertainty: a number (with the lab's sd, if given), or a list
+    of several specimens' values (mean, and sd / sqrt(n) from their own scatter)."""
+    if isinstance(raw, list):
+        if sd_raw is not None:
+            raise StudyError(file, sd_key, "give either a list of specimens' values or one "
+                             "value with its sd, not both")
+        values = [_number(file, f"{key}[{i}]", v, positive=True) for i, v in enumerate(raw)]
+        if len(values) < 2:
+            raise StudyError(file, key, "a list needs at least two specimens' values")
+        mean = sum(values) / len(values)
+        sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
+        return mean, sd / math.sqrt(len(values))
+    value = _number(file, key, raw, positive=True)
+    return value, (0.0 if sd_raw is None else _number(file, sd_key, sd_raw, nonnegative=True))
+
+
 def _target(file, raw, folder: Path) -> Target | None:
     if raw is None:
         return None
     raw = _mapping(file, "target", raw)
-    known = {"peak_load_kN", "peak_displacement_mm", "curve", "error_displacements_mm"}
+    known = {"peak_load_kN", "peak_displacement_mm", "curve", "error_displacements_mm",
+             "peak_load_sd_kN", "peak_displacement_sd_mm"}
     for key in raw:
         if key not in known:
             raise StudyError(file, f"target.{key}", f"unknown key; known: {', '.join(known)}")
@@ -370,14 +405,17 @@ def _target(file, raw, folder: Path) -> Target | None:
     errs = raw.get("error_displacements_mm") or []
     if not isinstance(errs, list):
         raise StudyError(file, "target.error_displacements_mm", "must be a list of numbers")
+    load, load_se = _target_value(file, "target.peak_load_kN", raw["peak_load_kN"],
+                                  raw.get("peak_load_sd_kN"), "target.peak_load_sd_kN")
+    disp, disp_se = _target_value(file, "target.peak_displacement_mm",
+                                  raw["peak_displacement_mm"], raw.get("peak_displacement_sd_mm"),
+                                  "target.peak_displacement_sd_mm")
     return Target(
-        peak_load_kN=_number(file, "target.peak_load_kN", raw["peak_load_kN"], positive=True),
-        peak_displacement_mm=_number(file, "target.peak_displacement_mm",
-                                     raw["peak_displacement_mm"], positive=True),
-        curve=curve,
+        peak_load_kN=load, peak_displacement_mm=disp, curve=curve,
         error_displacements_mm=tuple(
             _number(file, f"target.error_displacements_mm[{i}]", v, positive=True)
-            for i, v in enumerate(errs)))
+            for i, v in enumerate(errs)),
+        peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se)
 
 
 def _calibration(file, raw) -> Calibration:
@@ -392,8 +430,8 @@ def _calibration(file, raw) -> Calibration:
                 raise StudyError(file, "calibration.objective",
                                  f"must be 'relative' or 'paper', got {value!r}")
             out[key] = value
-        elif key == "iterations":
-            out[key] = _number(file, "calibration.iterations", value, integer=True, lo=0)
+        elif key in ("iterations", "holdout"):
+            out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=0)
         elif key == "r2_threshold":
             out[key] = _number(file, "calibration.r2_threshold", value, lo=0, hi=1)
         else:

@@ -20,8 +20,11 @@ from .specimen import load_packing
 from .store import Store, state_hash
 from .study import PARAMETERS, Study, StudyError
 
-TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm", "wall_s",
-                 "run_dir"]
+TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm",
+                 "peak_load_se_kN", "peak_displacement_se_mm", "ensemble", "valid", "quasi_static",
+                 "wall_s", "run_dir"]
+MEMBER_COLUMNS = [*PARAMETERS, "seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
+                  "run_dir"]
 
 
 def design(center: dict, steps: dict, swept: list[str]) -> list[dict]:
@@ -85,10 +88,13 @@ def run_studies(studies: list[Study], store: Store, *, workers: int | None = Non
 def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,
                scheduler: str | None = None, progress: bool = True,
                label: str = "sweep") -> list[dict]:
-    """Run the study at every point of microparameters; results in the order of `points`."""
+    """Run the study at every point of microparameters, each on the study's ensemble of
+    packings; ensemble results in the order of `points`."""
+    from .ensemble import run_ensembles
+
     check_runnable(study)
-    return run_studies([study.with_microparameters(**x) for x in points], store,
-                       workers=workers, scheduler=scheduler, progress=progress, label=label)
+    return run_ensembles([study.with_microparameters(**x) for x in points], store,
+                         workers=workers, scheduler=scheduler, progress=progress, label=label)
 
 
 def _safe_result(get, x: dict) -> dict:
@@ -101,28 +107,32 @@ def _safe_result(get, x: dict) -> dict:
 
 
 def table_rows(points: list[dict], results: list[dict]) -> list[dict]:
-    rows = []
-    for x, r in zip(points, results, strict=True):
-        rows.append({**x, "status": r["status"], "peak_load_kN": r.get("peak_load_kN"),
-                     "peak_displacement_mm": r.get("peak_displacement_mm"),
-                     "wall_s": r.get("wall_s"), "run_dir": r.get("run_dir")})
-    return rows
+    """One row per state point: the ensemble means with their standard errors."""
+    return [{**x, **{k: r.get(k) for k in TABLE_COLUMNS if k not in x},
+             "ensemble": r.get("ensemble", 1)} for x, r in zip(points, results, strict=True)]
 
 
-def write_table(path: Path, rows: list[dict]) -> None:
+def member_rows(points: list[dict], results: list[dict]) -> list[dict]:
+    """One row per packing: the table `pycal fit --results` takes with a seed column."""
+    return [{**x, **m} for x, r in zip(points, results, strict=True)
+            for m in r.get("members", [])]
+
+
+def write_table(path: Path, rows: list[dict], columns: list[str] = TABLE_COLUMNS) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS)
+        writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in TABLE_COLUMNS})
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
     os.replace(tmp, path)
 
 
 def sweep_folder(study: Study, store: Store, center: dict, steps: dict) -> Path:
     key = state_hash({"name": study.name, "center": center, "steps": steps,
-                      "swept": study.swept()})
+                      "swept": study.swept(), "seeds": [study.specimen.seed,
+                                                       study.specimen.ensemble]})
     return store.root / "sweeps" / f"{study.name}-{key[:10]}"
 
 
@@ -135,6 +145,7 @@ def sweep(study: Study, store: Store, *, workers: int | None = None,
     results = run_points(study, points, store, workers=workers, scheduler=scheduler,
                          progress=progress)
     rows = table_rows(points, results)
-    path = sweep_folder(study, store, center, study.steps) / "sweep.csv"
-    write_table(path, rows)
-    return path, rows
+    folder = sweep_folder(study, store, center, study.steps)
+    write_table(folder / "members.csv", member_rows(points, results), MEMBER_COLUMNS)
+    write_table(folder / "sweep.csv", rows)
+    return folder / "sweep.csv", rows

@@ -7,15 +7,17 @@ that is not the splitting load; Navidtehrani et al. (2022, "Griffith-based analy
 initiation location in a Brazilian test") show that initiation moves off centre more often than
 the standards assume, so pycal locates it in every run instead of assuming it:
 
-1. The first failure: the first sample where the load is 5 % below its running maximum, and the
-   maximum before it. The bonds that broke from that maximum to that drop (at least the first
-   FIRST_EVENT_BONDS broken from the maximum on) are the crack that failed the disc first; their
-   median position is the initiation point.
+1. The splitting failure: the maximum load. The first FIRST_EVENT_BONDS bonds to break from the
+   sample before the maximum on (in the order they broke) are where the crack that split the
+   disc started; their median position is the initiation point. Damage before it (a crush
+   under a jaw that the disc survived, reported as the first 5 % drop) does not decide it.
+   (The median of every bond broken in the drop was tried first: a split runs 20-30 mm in one
+   sample, so it pointed where the crack went; the first 5 % drop was tried next: it took an
+   early local crush, which the disc outlived by 2-6 times the load, for the failure.)
 2. Near the centre: the initiation point lies within CENTRE_BAND_RATIO of the radius from the
    centre along the loaded diameter (|y| <= R / 2, the part where the tensile stress across the
    diameter is near-uniform). Measured on 12 C35 packings (README "Validity"): with flat
-   platens every first failure was at a platen (|y| >= 0.70 R); with jaws 9 of 12 started
-   within 0.49 R, 3 at 0.59-0.79 R, each of those a crack grown from a jaw.
+   platens every first failure was at a platen; with jaws most started inside R / 2.
 3. Along the diameter: by the end of the run, broken bonds in the band |x| < R / 4 around the
    loaded diameter fill at least SPLIT_COVERAGE of ten equal slices of its height (a through
    split, not a crack that wandered off to one side).
@@ -36,8 +38,8 @@ EARLY_SAMPLES = 10         # a maximum this early means the jaws never loaded th
 
 
 def first_failure(curve: np.ndarray) -> dict:
-    """The first 5 % drop: index of the maximum before it and of the drop sample (None, None
-    when the load never fell 5 %)."""
+    """The first 5 % drop (the first failure the curve shows): index of the maximum before it
+    and of the drop sample (None, None when the load never fell 5 %)."""
     running = np.maximum.accumulate(curve[:, 1])
     drops = np.flatnonzero(curve[:, 1] < (1 - FIRST_DROP) * running)
     if not len(drops):
@@ -67,21 +69,18 @@ def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status:
     if status != "ok":
         reasons.append(f"the run ended {status}: no splitting failure")
     if first["top"] is not None:
-        top, drop = first["top"], first["drop"]
-        out["first_drop_load_kN"] = float(curve[top, 1])
-        out["first_drop_displacement_mm"] = float(curve[top, 0])
+        out["first_drop_load_kN"] = float(curve[first["top"], 1])
+        out["first_drop_displacement_mm"] = float(curve[first["top"], 0])
+        peak = int(np.argmax(curve[:, 1]))
         spacing = float(curve[1, 0] - curve[0, 0])
-        since = cracks[cracks[:, 2] > curve[top, 0] - spacing]
-        event = since[since[:, 2] <= curve[drop, 0]]
-        if len(event) < FIRST_EVENT_BONDS:
-            event = since[:FIRST_EVENT_BONDS]
+        event = cracks[cracks[:, 2] > curve[peak, 0] - spacing][:FIRST_EVENT_BONDS]
         if len(event):
             x, y = float(np.median(event[:, 0])), float(np.median(event[:, 1]))
             offset = abs(y) / disc_radius_mm
             out.update(initiation_x_mm=x, initiation_y_mm=y, initiation_offset_ratio=offset)
             if offset > CENTRE_BAND_RATIO:
                 where = "top jaw" if y > 0 else "bottom jaw"
-                reasons.append(f"the first failure started near the {where} (y = {y:.3g} mm, "
+                reasons.append(f"the splitting crack started near the {where} (y = {y:.3g} mm, "
                                f"{offset:.2f} R from the centre; a valid test starts within "
                                f"{CENTRE_BAND_RATIO} R)")
         else:

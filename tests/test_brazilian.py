@@ -1,12 +1,17 @@
-"""The Brazilian test on the small disc, with the real LAMMPS: a peak, and how it behaves."""
+"""The Brazilian test on the small disc, with the real LAMMPS: the jaws, the splitting load, how
+it behaves. Every expectation is recomputed from the run's own files (curve.csv, the deck, the
+data file) or derived by hand, never read back from the code's flags."""
 
 from __future__ import annotations
 
 import json
+import math
+import re
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from pycal.run import run_study
 from pycal.store import Store
@@ -14,51 +19,141 @@ from pycal.store import Store
 from .conftest import SMALL, pycal
 
 
-def test_small_disc_reaches_a_peak(small_result, small_study):
-    assert small_result["status"] == "ok"
-    assert small_result["peak_load_kN"] > 0
-    assert 0 < small_result["peak_displacement_mm"] < 1.0
-    assert small_result["broken_tensile"] + small_result["broken_shear"] > 0
-    curve = np.loadtxt(Path(small_result["run_dir"]) / "curve.csv", delimiter=",", skiprows=1)
-    assert np.all(np.isfinite(curve))
-    # the load falls past the peak by the study's drop fraction before the run stops
-    assert curve[-1, 1] < (1 - small_study.loading.drop_fraction) * curve[:, 1].max()
+def _curve(result) -> np.ndarray:
+    return np.loadtxt(Path(result["run_dir"]) / "curve.csv", delimiter=",", skiprows=1)
 
 
-def test_top_and_bottom_platen_loads_agree_at_peak(small_result):
-    # quasi-static: the two platens carry the same load. Seeds 1-6 of this disc gave
-    # 0.01-5.2 % imbalance at the peak (seed 1: 0.6 %); 5 % is pycal's quasi-static threshold.
-    assert small_result["imbalance_at_peak"] < 0.05
+def _csv(value):
+    """curve.csv and cracks.csv keep 8 significant digits of what result.json holds in full."""
+    return pytest.approx(value, rel=1e-7, abs=1e-12)
+
+
+def test_peak_is_the_maximum_of_the_curve_and_the_run_stops_after_the_split(small_result):
+    curve = _curve(small_result)
+    peak = int(np.argmax(curve[:, 1]))
+    assert small_result["peak_load_kN"] == _csv(curve[peak, 1])
+    assert small_result["peak_displacement_mm"] == _csv(curve[peak, 0])
+    # the run went on past the maximum until the load had fallen 30 % (the study's drop), and
+    # stopped within two samples of that (the halt fix checks every sample)
+    below = np.flatnonzero(curve[peak:, 1] < 0.7 * curve[peak, 1])
+    assert len(below) and peak + below[0] >= len(curve) - 2
+    # splitting tensile strength 2 F / (pi D t) by hand: D = 30 mm, t = 15 mm
+    assert small_result["splitting_strength_MPa"] == \
+        _csv(2 * curve[peak, 1] * 1e3 / (math.pi * 0.030 * 0.015) / 1e6)
+
+
+def test_first_break_and_first_drop_come_from_the_curve_and_the_cracks(small_result):
+    curve = _curve(small_result)
+    cracks = np.loadtxt(Path(small_result["run_dir"]) / "cracks.csv", delimiter=",",
+                        skiprows=1, ndmin=2)
+    first = cracks[:, 2].min()
+    assert small_result["first_break_displacement_mm"] == _csv(first)
+    assert small_result["first_break_load_kN"] == _csv(np.interp(first, curve[:, 0], curve[:, 1]))
+    running = np.maximum.accumulate(curve[:, 1])
+    drop = np.flatnonzero(curve[:, 1] < 0.95 * running)[0]
+    assert small_result["first_drop_load_kN"] == _csv(curve[: drop + 1, 1].max())
+    # bonds break before the peak: the first break comes at a lower load than the maximum
+    assert small_result["first_break_load_kN"] < small_result["peak_load_kN"]
+
+
+def test_jaws_touch_the_disc_without_preload(small_result):
+    """From the rendered deck and data file alone: each jaw circle holds every disc and
+    touches the outermost one (gap zero to round-off), and the first sample's load is zero."""
+    folder = Path(small_result["run_dir"])
+    deck = (folder / "in.brazilian").read_text()
+    value = {k: float(v) for k, v in re.findall(r"^variable\s+(\w+)\s+equal\s+([-\d.e+]+)\s",
+                                                deck, re.M)}
+    atoms = []
+    data = (folder / "specimen.data").read_text().split("Atoms # bpm/sphere")[1]
+    for line in data.split("Bonds")[0].strip().splitlines():
+        _, _, _, diameter, _, x, y, _ = map(float, line.split())
+        atoms.append((x, y, diameter / 2))
+    x, y, r = np.array(atoms).T
+    rj = value["jaw_radius"]
+    assert rj == 1.5 * 0.015                                 # ISRM: 1.5 times the disc radius
+    for yc in (value["yc_top"], value["yc_bot"]):
+        gap = rj - r - np.hypot(x, y - yc)                   # >= 0: inside without overlap
+        # touching to round-off: the deck holds 12 significant digits of values near 0.02 m,
+        # 1e-14 m each; the largest overlap measured is 5.5e-15 m (1.5e-6 N on the jaw)
+        assert abs(gap.min()) < 1e-13
+    curve = _curve(small_result)
+    # at rest the jaws carry nothing: below 1e-6 of the peak (the measured 7e-10 kN is the
+    # platen contact's round-off)
+    assert abs(curve[0, 1]) < 1e-6 * curve[:, 1].max()
+
+
+def test_top_and_bottom_jaws_carry_the_same_load_before_the_peak(small_result):
+    # recomputed from the jaw columns over the rise to the peak (10-100 % of it): seed 1
+    # measured a largest difference of 0.7 % of the load there; 2 % bounds it with room for
+    # the ringing after single bond breaks, and a non-quasi-static run (2 m/s) shows 17 %
+    curve = _curve(small_result)
+    peak = int(np.argmax(curve[:, 1]))
+    rise = curve[: peak + 1]
+    rise = rise[rise[:, 1] > 0.1 * curve[peak, 1]]
+    window = max(3, len(rise) // 10)
+    top = np.convolve(rise[:, 2], np.ones(window) / window, "valid")
+    bottom = np.convolve(rise[:, 3], np.ones(window) / window, "valid")
+    load = np.convolve(rise[:, 1], np.ones(window) / window, "valid")
+    assert np.max(np.abs(top - bottom) / load) < 0.02
 
 
 def test_same_seed_gives_the_identical_peak(small_study, small_result, tmp_path):
     again = run_study(small_study, Store(tmp_path))      # a fresh store: computed again
-    assert not again["cached"]
+    assert (tmp_path / again["key"] / "result.json").exists()
     assert again["peak_load_kN"] == small_result["peak_load_kN"]
     assert again["peak_displacement_mm"] == small_result["peak_displacement_mm"]
-    assert again["key"] == small_result["key"]
 
 
 def test_stored_run_is_not_recomputed(small_study, small_result, store):
+    folder = Path(small_result["run_dir"])
+    before = {p.name: p.stat().st_mtime_ns for p in folder.iterdir()}
+    scratch = store.root / ".tmp"
+    pending = set(scratch.iterdir()) if scratch.exists() else set()
     again = run_study(small_study, store)
-    assert again["cached"] and again["run_dir"] == small_result["run_dir"]
+    assert again["run_dir"] == small_result["run_dir"]
+    assert {p.name: p.stat().st_mtime_ns for p in folder.iterdir()} == before
+    assert (set(scratch.iterdir()) if scratch.exists() else set()) == pending   # no new run
 
 
-def test_higher_sigma_c_gives_a_higher_peak(small_study, small_result, store):
+def test_doubled_strengths_double_the_splitting_load(small_study, small_result, store):
+    # load ~ strength at fixed E_c (the jump's law). With the loading rate set by the scene the
+    # doubled disc is the same problem at twice the strain, so the ratio departs from 2 only by
+    # the contact geometry (more discs meet the jaw at a larger strain): measured 2.12 here;
+    # 0.15 bounds that, while a strength that did not reach the bonds gives 1
     stronger = run_study(small_study.with_microparameters(sigma_c=60.0, tau_c=90.0), store)
     assert stronger["status"] == "ok"
-    assert stronger["peak_load_kN"] > 1.3 * small_result["peak_load_kN"]
+    ratio = stronger["peak_load_kN"] / small_result["peak_load_kN"]
+    assert abs(ratio - 2.0) < 0.15
 
 
-def test_other_packing_seed_peaks_within_the_packing_scatter(small_study, small_result, store):
-    # Seeds 1-6 of this 143-disc packing peaked at 2.0-6.8 kN (coefficient of variation
-    # about 40 %, seed 1 at 4.24 kN): a few bonds under the platens decide it. Another seed
-    # must land within a factor 2 either way of seed 1 (the measured spread), and be a peak.
+def test_scene_rate_makes_stiffer_discs_the_same_problem(small_study, store):
+    """At strains small enough for the contact geometry not to change, E_c x10 and x100 at
+    the same strengths are one dimensionless problem when the loading rate follows the scene
+    (time to the peak = 160 wave transits here): the same peak load, and a displacement ten
+    times smaller. A fixed platen speed breaks this (benchmarks/loading_rate.py span)."""
+    stiff = run_study(small_study.with_microparameters(E_c=90.0), store)
+    stiffer = run_study(small_study.with_microparameters(E_c=900.0), store)
+    assert stiff["status"] == stiffer["status"] == "ok"
+    assert stiffer["platen_speed_m_s"] == pytest.approx(stiff["platen_speed_m_s"] / 10 ** 0.5,
+                                                        rel=1e-9)      # v ~ sigma_c / sqrt(E_c)
+    # measured: loads equal to 1.9e-4 (the strain left at 1e-4 still shifts the contacts a
+    # little), so 5e-4; the peaks fall on the same sample, so the displacements scale exactly
+    assert stiffer["peak_load_kN"] == pytest.approx(stiff["peak_load_kN"], rel=5e-4)
+    assert stiffer["peak_displacement_mm"] == pytest.approx(stiff["peak_displacement_mm"] / 10,
+                                                            rel=1e-9)
+
+
+def test_another_packing_seed_is_another_packing(small_study, small_result, store):
     other = run_study(replace(small_study, specimen=replace(small_study.specimen, seed=2)),
                       store)
     assert other["status"] == "ok"
-    ratio = other["peak_load_kN"] / small_result["peak_load_kN"]
-    assert 1 / 2 < ratio < 2
+    mine = (Path(small_result["run_dir"]) / "specimen.data").read_text()
+    theirs = (Path(other["run_dir"]) / "specimen.data").read_text()
+    assert mine != theirs                      # the seed reached the packing
+    # seeds 1-8 of this 143-disc packing peak at 4.1-7.1 kN (40 % scatter): seed 2 is another
+    # sample of it, neither identical to seed 1 nor outside that range
+    assert other["peak_load_kN"] != small_result["peak_load_kN"]
+    assert 3.0 < other["peak_load_kN"] < 9.0
 
 
 def test_cli_run_json_last_line(store_root):
@@ -66,7 +161,8 @@ def test_cli_run_json_last_line(store_root):
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     for key in ("status", "peak_load_kN", "peak_displacement_mm", "wall_s", "steps",
-                "particles", "bonds", "broken_tensile", "broken_shear", "run_dir"):
+                "particles", "bonds", "broken_tensile", "broken_shear", "run_dir", "valid",
+                "invalid_reason", "splitting_strength_MPa"):
         assert key in result
     assert result["status"] == "ok" and result["microparameters"]["sigma_c"] == 31.0
 
@@ -78,9 +174,17 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
 
     proc = pycal("render", SMALL, "-o", tmp_path / "deck")
     assert proc.returncode == 0, proc.stderr
-    lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian", "-var", "sigma_c", "40"],
-                         cwd=tmp_path / "deck", capture_output=True, text=True, timeout=600)
+    lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian"], cwd=tmp_path / "deck",
+                         capture_output=True, text=True, timeout=600)
     assert lmp.returncode == 0, lmp.stdout[-2000:]
     curve = np.loadtxt(tmp_path / "deck" / "curve.txt")
-    # -var sigma_c 40 overrode the deck's 30 MPa: a stronger disc than pycal's run of the deck
-    assert curve[:, 1].max() > small_result["peak_load_kN"]
+    # the same deck pycal runs: the same curve, to the printed digits
+    ours = _curve(small_result)
+    assert curve.shape == ours.shape
+    assert np.allclose(curve, ours, rtol=1e-6, atol=1e-9)
+    # -var overrides reach the bond coefficients in bonds.lmp: doubled strengths, a higher peak
+    lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian", "-var", "sigma_c", "60",
+                          "-var", "tau_c", "90"], cwd=tmp_path / "deck", capture_output=True,
+                         text=True, timeout=600)
+    assert lmp.returncode == 0, lmp.stdout[-2000:]
+    assert np.loadtxt(tmp_path / "deck" / "curve.txt")[:, 1].max() > 1.5 * ours[:, 1].max()

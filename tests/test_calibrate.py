@@ -1,14 +1,17 @@
-"""Calibration on the small disc with the real LAMMPS: a twin experiment, and Dask."""
+"""Calibration on the small disc with the real LAMMPS: twin experiments (the truth is known),
+the ensemble with its held-out check, the CLI's exit codes, and Dask."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
-import pytest
+import numpy as np
 import yaml
 
 from pycal.calibrate import Calibration
+from pycal.ensemble import run_ensemble
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study
@@ -17,44 +20,115 @@ from pycal.sweep import design, run_points, table_rows
 from .conftest import SMALL, pycal
 
 TRUTH = {"E_c": 6.0, "kn_ks": 1.2, "mu": 1.0, "sigma_c": 22.0, "tau_c": 40.0}
+RESPONSES = ("peak_load_kN", "peak_displacement_mm")
 
 
-def _twin_study(tmp_path, store, steps):
-    truth = run_study(load_study(SMALL).with_microparameters(**TRUTH), store)
-    assert truth["status"] == "ok"
+def _twin_study(tmp_path, target, steps, name="twin", **extra):
     raw = yaml.safe_load(SMALL.read_text())
-    raw.update(name="twin", steps=steps,
-               target={"peak_load_kN": truth["peak_load_kN"],
-                       "peak_displacement_mm": truth["peak_displacement_mm"]},
-               calibration={"iterations": 4, "tolerance_percent": 2.0})
+    raw.update(name=name, steps=steps, target=target,
+               calibration={"iterations": 4, "tolerance_percent": 2.0,
+                            **extra.pop("calibration", {})})
+    raw["specimen"].update(extra.pop("specimen", {}))
     # Table-2-like start: PFC-scale strengths, ten times what this disc needs
     raw["initial"] = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 200.0, "tau_c": 300.0}
-    path = tmp_path / "twin" / "study.yaml"
+    raw["initial"].update(extra.pop("initial", {}))
+    path = tmp_path / name / "study.yaml"
     path.parent.mkdir()
     path.write_text(yaml.safe_dump(raw))
-    return path, truth
+    return path
+
+
+def _single_truth(store):
+    truth = run_study(load_study(SMALL).with_microparameters(**TRUTH), store)
+    assert truth["status"] == "ok"
+    return {r: truth[r] for r in RESPONSES}
+
+
+def _error_percent(result, target):
+    return {r: abs(result[r] - target[r]) / target[r] * 100 for r in RESPONSES}
 
 
 def test_twin_experiment_recovers_the_target(tmp_path, store):
-    path, truth = _twin_study(tmp_path, store, {"E_c": 2.0, "kn_ks": 0.1, "sigma_c": 20.0,
-                                                "tau_c": 50.0})
+    target = _single_truth(store)
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "kn_ks": 0.1, "sigma_c": 20.0,
+                                          "tau_c": 50.0})
     summary = Calibration(load_study(path), store, workers=2, progress=False).run()
-    # the study's tolerance: 2 % on both the peak load and the displacement at peak
-    assert summary["converged"], summary
-    assert summary["error_percent"]["load"] <= 2.0
-    assert summary["error_percent"]["displacement"] <= 2.0
-    assert summary["runs"] <= 25
-    # the jump moved the strengths by an order of magnitude toward the truth
-    assert summary["jump"]["to"]["sigma_c"] < 0.3 * 200.0
+    # the verified run, read from its own folder, against the truth's peak: within the
+    # study's 2 %
+    verified = json.loads((Path(summary["best_run_dir"]) / "result.json").read_text())
+    errors = _error_percent(verified, target)
+    assert max(errors.values()) <= 2.0, errors
+    # the run is the one at the estimate, and the sweep (not the jump alone) produced it
+    assert verified["microparameters"] == summary["estimate"]
+    history = json.loads(json.dumps(summary["jump"]))
+    assert summary["estimate"] != history["to"]
+    assert summary["runs"] <= 30
 
 
-def test_cli_calibrate_json_and_report(tmp_path, store_root):
-    path, _ = _twin_study(tmp_path, Store(store_root), {"E_c": 2.0, "sigma_c": 20.0})
+def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
+    """At a tolerance of 0.5 % the first estimate is not good enough: the secant iterations
+    must then find a better point, and the history must show it (errors recomputed)."""
+    target = _single_truth(store)
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="iterate",
+                       calibration={"tolerance_percent": 0.5, "iterations": 4})
+    cal = Calibration(load_study(path), store, workers=2, progress=False)
+    summary = cal.run()
+    estimate = next(s for s in cal.history if s.kind == "estimate")
+    first = max(_error_percent(estimate.result, target).values())
+    later = [s for s in cal.history if s.kind in ("secant", "resweep")]
+    assert first > 0.5 and later, "the first estimate was already within 0.5 %"
+    best = max(_error_percent(cal.best().result, target).values())
+    assert best < first and cal.best().kind in ("secant", "resweep")
+    assert summary["iterations"] >= 1
+    # the trust region: no iteration lands further off than the estimate it started from by
+    # more than the packing's own roughness (measured: within 3x on this disc)
+    for s in later:
+        if s.result["status"] == "ok":
+            assert max(_error_percent(s.result, target).values()) < 3 * first + 5
+
+
+def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_path, store):
+    """The target is the mean of packings 11-14 at known parameters; the calibration runs on
+    packings 1-4 and holds out 5-8. The known E_c and sigma_c must lie in their 95 %
+    intervals, and the held-out mean must agree with the target within two combined
+    standard errors (recomputed here from the members' own result files)."""
+    study = load_study(SMALL).with_microparameters(**TRUTH)
+    truth = run_ensemble(replace(study, specimen=replace(study.specimen, seed=11, ensemble=4)),
+                         store, workers=2, progress=False)
+    assert truth["status"] == "ok"
+    target = {"peak_load_kN": truth["peak_load_kN"],
+              "peak_displacement_mm": truth["peak_displacement_mm"],
+              "peak_load_sd_kN": truth["peak_load_se_kN"],
+              "peak_displacement_sd_mm": truth["peak_displacement_se_mm"]}
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="ensemble",
+                       specimen={"ensemble": 4},
+                       initial={"kn_ks": TRUTH["kn_ks"], "tau_c": 300.0})
+    summary = Calibration(load_study(path), store, workers=2, progress=False).run()
+    assert summary["converged"]
+    for p in ("E_c", "sigma_c"):
+        low, high = summary["interval"][p]
+        assert summary["identified"][p] and low <= TRUTH[p] <= high, (p, low, high)
+    hold = summary["holdout"]
+    assert hold["seeds"] == [5, 6, 7, 8]
+    loads = [json.loads((Path(m["run_dir"]) / "result.json").read_text())["peak_load_kN"]
+             for m in run_ensemble(replace(load_study(path).with_microparameters(
+                 **summary["estimate"]), specimen=replace(load_study(path).specimen, seed=5)),
+                 store, progress=False)["members"]]
+    assert np.mean(loads) == hold["peak_load_kN"]
+    se = np.std(loads, ddof=1) / 2
+    assert abs(np.mean(loads) - target["peak_load_kN"]) <= 2 * np.hypot(
+        se, target["peak_load_sd_kN"])
+    assert hold["consistent"] is True
+
+
+def test_cli_calibrate_exits_0_when_it_converges_and_writes_the_report(tmp_path, store_root):
+    target = _single_truth(Store(store_root))
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0})
     proc = pycal("calibrate", path, "--json", "--workers", "2")
-    assert proc.returncode in (0, 1), proc.stderr
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     for key in ("estimate", "verified", "error_percent", "iterations", "runs", "wall_s",
-                "report"):
+                "report", "interval", "identified", "holdout"):
         assert key in out
     report = Path(out["report"])
     text = report.read_text()
@@ -63,8 +137,21 @@ def test_cli_calibrate_json_and_report(tmp_path, store_root):
         assert (report.parent / png).stat().st_size > 1000
 
 
+def test_cli_calibrate_exits_1_when_it_does_not_converge(tmp_path, store_root):
+    # 0.01 % with no iteration: the first estimate of a rough, noisy response cannot be
+    # that close (measured 0.3-1.5 %), so the calibration must say it failed
+    target = _single_truth(Store(store_root))
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="strict",
+                       calibration={"tolerance_percent": 0.01, "iterations": 0})
+    proc = pycal("calibrate", path, "--json", "--workers", "2")
+    assert proc.returncode == 1, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert max(_error_percent(out["verified"], target).values()) > 0.01
+
+
 def test_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed
+
     study = load_study(SMALL)
     points = design(study.initial.as_dict(), {"sigma_c": 5.0}, ["sigma_c"])
     local = table_rows(points, run_points(study, points, Store(tmp_path / "local"), workers=2,

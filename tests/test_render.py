@@ -44,7 +44,8 @@ def test_every_index_variable_is_a_number(small_study, store, tmp_path):
     render_deck(small_study, load_packing(small_study.specimen, store.root), tmp_path)
     deck = (tmp_path / DECK_NAME).read_text()
     values = re.findall(r"^variable\s+(\S+)\s+index\s+(\S+)", deck, re.M)
-    assert {"E_c", "kn_ks", "mu", "sigma_c", "tau_c", "platen_speed"} <= {k for k, _ in values}
+    # the small disc's loading rate follows the scene: transit_times is its index variable
+    assert {"E_c", "kn_ks", "mu", "sigma_c", "tau_c", "transit_times"} <= {k for k, _ in values}
     for _name, value in values:
         float(value)     # raises if anything but a number reached the deck
 

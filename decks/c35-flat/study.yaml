@@ -14,9 +14,7 @@ specimen:
   seed: 1
 loading:
   platens: flat
-  platen_speed_m_s: 0.2
   drop_fraction: 0.3
-  max_displacement_mm: 3.0
 numerics:
   timestep_factor: 0.5
 initial:

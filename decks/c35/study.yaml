@@ -11,12 +11,11 @@ specimen:
   porosity: 0.16
   density_kg_m3: 2400
   seed: 1
+  ensemble: 8                # packings per state point (seeds 1-8); hold-out seeds 9-16
 loading:
   platens: jaws
   jaw_radius_ratio: 1.5
-  platen_speed_m_s: 0.2
   drop_fraction: 0.3
-  max_displacement_mm: 3.0
 numerics:
   timestep_factor: 0.5
 initial:

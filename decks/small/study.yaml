@@ -10,9 +10,8 @@ specimen:
   seed: 1
 loading:
   platens: jaws
-  platen_speed_m_s: 0.1    # within 0.6 % of this disc's converged peak (pycal bench)
+  transit_times: 160       # its coarse 143-disc packing needs a slower rate than C35 (benchmarks/loading_rate.py)
   drop_fraction: 0.3
-  max_displacement_mm: 2.0
 numerics:
   timestep_factor: 0.5
 initial:

@@ -1,0 +1,117 @@
+"""Packing ensembles: every state point on N packings, reported as a mean with its error.
+
+A packing is a random sample of a heterogeneous material: one packing's peak scatters by
+20-40 % from seed to seed, so a single run calibrates that packing, not the material. As a lab
+tests several specimens, pycal runs each state point on the packings with seeds `seed` ..
+`seed + N - 1` (`specimen.ensemble: N`):
+
+1. The same seeds at every state point (common random numbers), so the one-at-a-time
+   differences of a sweep compare like with like.
+2. Each member is an ordinary run in the store (keyed by its own seed), so raising N computes
+   only the new members, and a killed ensemble re-runs only what is missing.
+3. The ensemble result is the members' mean and its standard error (sd / sqrt(n)); its status
+   is `ok` only when every member is ok, else the worst member's status with the seeds that
+   failed. A failed member is listed, never averaged in silently.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .fit import RESPONSES
+from .study import Study
+
+# worst first: the status an ensemble takes from its members
+SEVERITY = ("failed", "timeout", "unstable", "no_peak", "ok")
+MEMBER_KEYS = ("seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
+               "invalid_reason", "run_dir")
+
+
+def seeds(study: Study, offset: int = 0, count: int | None = None) -> list[int]:
+    n = study.specimen.ensemble if count is None else count
+    return [study.specimen.seed + offset + k for k in range(n)]
+
+
+def member(study: Study, seed: int) -> Study:
+    """The single-packing study of one member."""
+    return replace(study, specimen=replace(study.specimen, seed=seed, ensemble=1))
+
+
+def mean_se(values) -> tuple[float | None, float | None]:
+    """Mean and standard error of the mean (0 for one value: no scatter measured)."""
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if not len(v):
+        return None, None
+    se = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
+    return float(np.mean(v)), se
+
+
+def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> dict:
+    """The ensemble result from its members' results (in seed order)."""
+    statuses = [r["status"] for r in results]
+    worst = min(statuses, key=SEVERITY.index)
+    ok = [r for r in results if r["status"] == "ok"]
+    out: dict = {"status": worst, "ensemble": len(results), "seeds": member_seeds,
+                 "wall_s": round(wall_s, 3)}
+    if worst != "ok":
+        bad = [s for s, r in zip(member_seeds, results, strict=True) if r["status"] != "ok"]
+        reasons = {r.get("reason", "").split("\n")[0] for r in results if r["status"] != "ok"}
+        ended = sorted({r["status"] for r in results if r["status"] != "ok"})
+        out["reason"] = (f"seeds {', '.join(map(str, bad))} ended {', '.join(ended)}: "
+                         f"{'; '.join(sorted(reasons))}")
+    else:
+        out["reason"] = ""
+    for key, se_key in (("peak_load_kN", "peak_load_se_kN"),
+                        ("peak_displacement_mm", "peak_displacement_se_mm"),
+                        ("splitting_strength_MPa", "splitting_strength_se_MPa")):
+        out[key], out[se_key] = mean_se(r.get(key) for r in ok)
+    sd = out["peak_load_se_kN"] * math.sqrt(len(ok)) if len(ok) > 1 else None
+    out["peak_load_cov"] = sd / out["peak_load_kN"] if sd is not None else None
+    out["valid"] = all(r.get("valid") is True for r in results)
+    out["valid_fraction"] = sum(r.get("valid") is True for r in results) / len(results)
+    out["invalid_reason"] = "; ".join(
+        f"seed {s}: {r.get('invalid_reason')}" for s, r in zip(member_seeds, results, strict=True)
+        if r.get("valid") is not True)
+    out["quasi_static"] = all(r.get("quasi_static") is not False for r in ok)
+    out["members"] = [{**{k: r.get(k) for k in MEMBER_KEYS if k != "seed"}, "seed": s}
+                      for s, r in zip(member_seeds, results, strict=True)]
+    out["runs"] = sum(0 if r.get("cached") else 1 for r in results)
+    out["cached"] = out["runs"] == 0
+    out["run_dir"] = results[0].get("run_dir")          # the first member's, for plots
+    return out
+
+
+def run_ensembles(studies: list[Study], store, *, workers=None, scheduler=None,
+                  progress=True, label="runs", offset: int = 0,
+                  count: int | None = None) -> list[dict]:
+    """Every study on its ensemble, all members in one pool; one result per study. With an
+    ensemble of one the result is that run's own, with the ensemble keys added."""
+    from .sweep import run_studies
+
+    plan = [(i, s) for i, study in enumerate(studies)
+            for s in seeds(study, offset, count)]
+    start = time.perf_counter()
+    results = run_studies([member(studies[i], s) for i, s in plan], store, workers=workers,
+                          scheduler=scheduler, progress=progress, label=label)
+    wall_s = time.perf_counter() - start
+    out = []
+    for i in range(len(studies)):
+        mine = [(s, r) for (j, s), r in zip(plan, results, strict=True) if j == i]
+        agg = aggregate([r for _, r in mine], [s for s, _ in mine], wall_s)
+        if len(mine) == 1:
+            agg = {**mine[0][1], **{k: v for k, v in agg.items() if k not in mine[0][1]},
+                   "status": mine[0][1]["status"]}
+        out.append(agg)
+    return out
+
+
+def run_ensemble(study: Study, store, **kwargs) -> dict:
+    return run_ensembles([study], store, **kwargs)[0]
+
+
+def response(result: dict) -> np.ndarray:
+    return np.array([result[r] for r in RESPONSES])

@@ -1,0 +1,85 @@
+"""Packing ensembles on the small disc, with the real LAMMPS: the mean and its error are the
+members', the store computes only new members, a member that fails is reported."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from pycal.ensemble import run_ensemble
+from pycal.store import Store
+
+from .conftest import SMALL, pycal
+
+
+def _with(study, **specimen):
+    return replace(study, specimen=replace(study.specimen, **specimen))
+
+
+def _finished(root: Path) -> dict:
+    return {p.name: (p / "result.json").stat().st_mtime_ns for p in root.iterdir()
+            if (p / "result.json").exists()}
+
+
+def test_ensemble_mean_and_error_are_the_members(small_study, store):
+    result = run_ensemble(_with(small_study, ensemble=4), store, workers=2, progress=False)
+    assert result["status"] == "ok" and result["seeds"] == [1, 2, 3, 4]
+    members = [json.loads((Path(m["run_dir"]) / "result.json").read_text())
+               for m in result["members"]]
+    # each member is the packing of its own seed, as a run of that seed alone would be
+    assert [m["key"] for m in members] == [
+        run_ensemble(_with(small_study, seed=s), store, progress=False)["key"]
+        for s in (1, 2, 3, 4)]
+    loads = np.array([m["peak_load_kN"] for m in members])
+    disps = np.array([m["peak_displacement_mm"] for m in members])
+    assert result["peak_load_kN"] == np.mean(loads)
+    assert math.isclose(result["peak_load_se_kN"], np.std(loads, ddof=1) / 2, rel_tol=1e-12)
+    assert math.isclose(result["peak_displacement_se_mm"], np.std(disps, ddof=1) / 2,
+                        rel_tol=1e-12)
+    assert math.isclose(result["peak_load_cov"], np.std(loads, ddof=1) / np.mean(loads),
+                        rel_tol=1e-12)
+    assert result["valid"] == all(m["valid"] for m in members)
+
+
+def test_raising_the_ensemble_computes_only_the_new_members(small_study, tmp_path):
+    store = Store(tmp_path)
+    run_ensemble(_with(small_study, ensemble=2), store, workers=2, progress=False)
+    before = _finished(tmp_path)
+    assert len(before) == 2
+    bigger = run_ensemble(_with(small_study, ensemble=4), store, workers=2, progress=False)
+    after = _finished(tmp_path)
+    assert len(after) == 4 and bigger["runs"] == 2
+    for key, mtime in before.items():           # the first two were read, not redone
+        assert after[key] == mtime
+
+
+def test_a_member_that_does_not_peak_is_reported_not_averaged(small_study, tmp_path):
+    # seeds 1-4 peak at 0.203, 0.130, 0.147 and 0.188 mm and have fallen 30 % by 0.205,
+    # 0.139, 0.154 and 0.190 mm (measured at the full 2 mm limit): a 0.16 mm limit leaves
+    # seeds 1 and 4 without a peak
+    study = replace(_with(small_study, ensemble=4),
+                    loading=replace(small_study.loading, max_displacement_mm=0.16))
+    result = run_ensemble(study, Store(tmp_path), workers=2, progress=False)
+    statuses = {m["seed"]: m["status"] for m in result["members"]}
+    assert statuses == {1: "no_peak", 2: "ok", 3: "ok", 4: "no_peak"}
+    assert result["status"] == "no_peak" and "seeds 1, 4" in result["reason"]
+    ok = [m["peak_load_kN"] for m in result["members"] if m["status"] == "ok"]
+    assert result["peak_load_kN"] == np.mean(ok)      # the mean says over which members
+
+
+def test_cli_run_on_an_ensemble(store_root):
+    proc = pycal("run", SMALL, "--json", "--set", "specimen.ensemble=3", "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    for key in ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_kN",
+                "peak_displacement_se_mm", "peak_load_cov", "valid", "members", "wall_s"):
+        assert key in out
+    assert [m["seed"] for m in out["members"]] == [1, 2, 3]
+    for m in out["members"]:
+        assert set(m) >= {"seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
+                          "run_dir"}
+    assert out["peak_load_kN"] == np.mean([m["peak_load_kN"] for m in out["members"]])
