@@ -1,6 +1,8 @@
 """`pycal bench`: wall time against peak error, per numerical knob, against a converged reference.
 
-Families (one knob varied, the others at the study's defaults): platen speed, timestep factor,
+Families (one knob varied, the others at the study's defaults): loading rate (transit times to
+the expected peak; a study with a fixed platen speed is benched at the scene's rate), timestep
+factor,
 Cundall local damping, bond (viscous) damping, bond-type binning, and particle resolution
 (radius scale at fixed disc size, a new packing per scale, three packing seeds each, so the
 resolution error is told apart from packing scatter). The reference is every knob at its
@@ -30,15 +32,15 @@ from .sweep import run_studies
 
 # (family, field, values); the reference value of each knob is listed in REFERENCE
 FAMILIES = [
-    ("platen speed", "loading.platen_speed_m_s", [0.8, 0.4, 0.2, 0.1, 0.05]),
-    ("timestep factor", "numerics.timestep_factor", [0.3, 0.2, 0.1]),
+    ("transit times", "loading.transit_times", [20, 40, 80, 160]),
+    ("timestep factor", "numerics.timestep_factor", [0.7, 0.5, 0.3]),
     ("local damping", "numerics.local_damping", [0.0, 0.1, 0.3, 0.7]),
     ("bond damping", "numerics.bond_damping", [0.02, 0.1, 0.3]),
     ("bond types", "numerics.bond_types", [1, 4, 16, 64, 0]),
 ]
-QUICK = {"platen speed": [0.4, 0.2, 0.1], "timestep factor": [0.3, 0.2],
+QUICK = {"transit times": [40, 160], "timestep factor": [0.7, 0.5],
          "local damping": [0.0, 0.7], "bond damping": [0.1, 0.3], "bond types": [1, 16, 0]}
-REFERENCE = {"loading.platen_speed_m_s": 0.025, "numerics.timestep_factor": 0.05,
+REFERENCE = {"loading.transit_times": 640, "numerics.timestep_factor": 0.2,
              "numerics.local_damping": 0.0, "numerics.bond_damping": 0.1,
              "numerics.bond_types": 0}          # one type per bond: every bond exact
 RADIUS_SCALES = [1.0, 0.8, 0.65]
@@ -128,6 +130,9 @@ def bench(study: Study, store: Store, *, quick: bool = False, workers: int | Non
     """Run the convergence study; write bench.md, bench.csv, bench.json and bench.png."""
     families = [(f, field, QUICK[f] if quick else values) for f, field, values in FAMILIES]
     scales = RADIUS_SCALES[:2] if quick else RADIUS_SCALES
+    # the rate family varies transit times: a fixed platen speed would override them
+    study = replace(study, specimen=replace(study.specimen, ensemble=1),
+                    loading=replace(study.loading, platen_speed_m_s=None))
     reference = with_fields(study, REFERENCE)
     jobs = [("reference", "finest", reference), ("default", "study", study)]
     for family, field, values in families:

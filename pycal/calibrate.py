@@ -10,8 +10,8 @@
    nearest the jump point in step units; run it (verification).
 3. While the verified errors exceed the tolerance and iterations remain: correct the fitted
    coefficients with the secant (Broyden) update from the last verification run, re-solve near
-   the current estimate, in a box of +- 2 steps round it, and run it (one run per iteration); if
-   that fails to reduce the error,
+   the current estimate inside a trust region (+- 1 step round it, halved after a step that did
+   not help), and run it (one run per iteration); if that fails to reduce the error,
    sweep again around the best estimate with half the steps (stored runs are reused).
 4. Ensembles (`specimen.ensemble: N`): the jump finds the scale on the first packing alone (one
    run each; the jump's start is ten times off, far beyond the 20-40 % packing scatter), then
@@ -39,6 +39,7 @@ from .sweep import check_design, design, member_rows, run_points, table_rows
 
 JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
 JUMP_GOOD_ENOUGH = 0.05   # stop jumping once both errors are below 5 %
+TRUST_RADIUS = 1.0        # secant steps: at most one sweep step from the best point
 
 
 @dataclass
@@ -137,6 +138,7 @@ class Calibration:
         self._best: Step | None = None     # set by run()
         self.fits = []
         self.runs = 0
+        self.left_out = 0        # sweep points not quasi-static, left out of the fits
 
     def _run(self, kind: str, x: dict, count: int | None = None, offset: int = 0) -> Step:
         """One state point on the ensemble (or on `count` packings from seed + offset)."""
@@ -174,7 +176,11 @@ class Calibration:
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
         self.runs += sum(r["runs"] for r in results)
-        rows = [row for row in table_rows(points, results) if row["status"] == "ok"]
+        # a run that is not quasi-static is no test: it stays out of the fit, counted
+        rows = [row for row in table_rows(points, results) if row["status"] == "ok"
+                and row.get("quasi_static") is not False]
+        self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
+                             for r in results)
         fit = fit_table(rows, centre, free, self.study.calibration.r2_threshold,
                         source=str(self.study.path))
         self.fits.append((centre, steps, fit, table_rows(points, results),
@@ -238,7 +244,7 @@ class Calibration:
         scale = np.array([centre_steps[p] for p in free])
         jac = _jacobian(model, free)
         anchor = current if current.result["status"] == "ok" else verified
-        done = 0
+        done, radius = 0, TRUST_RADIUS
         model_used, fit_used = model, fit
         while not self.matches(best) and done < iterations:
             done += 1
@@ -251,12 +257,18 @@ class Calibration:
                     jz += np.outer(dy - jz @ dz, dz) / (dz @ dz)
                     jac = jz / scale
             model = _secant_model(jac, best, free)
-            est = self._solve(model, best.x, centre_steps, best.x)   # a box round the best
+            # trust region: a box of +- `radius` steps round the best point (the solver's box is
+            # +- 2 of the steps it is given); halved after a step that did not help, since a
+            # rough response punishes long secant steps (a twin went from 1.9 % to 9 % at 2)
+            box = {p: v * radius / 2 for p, v in centre_steps.items()}
+            est = self._solve(model, best.x, box, best.x)
             trial = self._run("secant", est.x)
             anchor = best
             if _worst(trial.errors) < _worst(best.errors):
                 best = trial
+                radius = min(TRUST_RADIUS, 2 * radius)
                 continue
+            radius /= 2
             # the secant step did not help: a finer sweep around the best estimate
             centre = dict(best.x)
             centre_steps = {p: v / 2 for p, v in centre_steps.items()}
@@ -294,6 +306,8 @@ class Calibration:
             **spread,
             "holdout": self._holdout(held),
             "valid": best.result.get("valid"),
+            "left_out_not_quasi_static": self.left_out,
+            "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
 
     def _holdout(self, held: Step) -> dict:

@@ -26,7 +26,7 @@ from .fit import RESPONSES
 from .study import Study
 
 # worst first: the status an ensemble takes from its members
-SEVERITY = ("failed", "timeout", "unstable", "no_peak", "ok")
+SEVERITY = ("failed", "timeout", "unstable", "collapsed", "no_peak", "ok")
 MEMBER_KEYS = ("seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
                "invalid_reason", "run_dir")
 

@@ -47,10 +47,11 @@ class Fit:
 
 def read_results_csv(path: Path) -> list[dict]:
     """A sweep table: columns E_c..tau_c, peak_load_kN, peak_displacement_mm, optional status
-    (rows not `ok` are left out), optional standard errors (peak_load_se_kN,
-    peak_displacement_se_mm) and an optional `seed` column: several packings' rows per state
-    point, averaged here into the mean and its standard error (a state point with a member
-    that is not ok is left out whole, so every mean is over the same seeds)."""
+    (rows not `ok`, or with quasi_static False, are left out), optional standard errors
+    (peak_load_se_kN, peak_displacement_se_mm) and an optional `seed` column: several
+    packings' rows per state point, averaged here into the mean and its standard error (a
+    state point with a member that is not ok is left out whole, so every mean is over the
+    same seeds)."""
     path = Path(path)
     if not path.is_file():
         raise StudyError(path, "file", "does not exist")
@@ -63,7 +64,9 @@ def read_results_csv(path: Path) -> list[dict]:
         extra = [c for c in ("seed", *RESPONSE_SE.values()) if c in header]
         rows = []
         for n, row in enumerate(reader, start=2):
-            ok = "status" not in row or row["status"] in ("ok", None)
+            # a pycal table says whether a run was quasi-static: one that was not is no test
+            ok = ("status" not in row or row["status"] in ("ok", None)) and \
+                row.get("quasi_static") != "False"
             if not ok and "seed" not in header:
                 continue
             parsed = {"ok": ok}

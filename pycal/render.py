@@ -31,6 +31,7 @@ SNAPSHOTS_PER_OUTPUT = 10     # bond-state snapshots (crack classification) ever
 # and the small disc, README "Loading rate"): it sets the loading rate and the run's length
 PEAK_LAW = 2.1
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
+MAX_DISPLACEMENT_OVER_DIAMETER = 0.2    # past 20 % of the diameter a disc is no longer tested
 
 
 def expected_peak_mm(study: Study) -> float:
@@ -42,7 +43,8 @@ def max_displacement_mm(study: Study) -> float:
     """The run's displacement limit: the study's, or ten times the expected peak's."""
     if study.loading.max_displacement_mm is not None:
         return study.loading.max_displacement_mm
-    return MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study)
+    return min(MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study),
+               MAX_DISPLACEMENT_OVER_DIAMETER * study.specimen.diameter_mm)
 
 
 class Number(str):
@@ -132,6 +134,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "density_kg_m3": study.specimen.density_kg_m3, "peak_law": PEAK_LAW,
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "max_over_diameter": MAX_DISPLACEMENT_OVER_DIAMETER,
         "diameter_m": 2 * disc_r,
     }
     ctx.update(data_tables(packing, type_of))

@@ -324,6 +324,9 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"load {cal.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
               "", "![cracks](cracks.png)", "",
               f"Verified run folder: `{best.result['run_dir']}`", ""]
+    if summary.get("left_out_not_quasi_static"):
+        lines += [f"{summary['left_out_not_quasi_static']} sweep point(s) were not quasi-static "
+                  "and were left out of the fits.", ""]
     invalid = [(n, s) for n, s in enumerate(cal.history) if s.result.get("valid") is False]
     if invalid:
         lines += ["## Runs that were not valid tests", "",

@@ -11,7 +11,8 @@ and whether the test was valid (`validity.py`: where the crack started, whether 
 disc along the loaded diameter).
 
 Status: `ok` (a maximum, then the load fell by the drop fraction), `no_peak` (reached the
-displacement limit first), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
+displacement limit first), `collapsed` (the specimen came apart before the jaws loaded it:
+strengths far too low), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
 (a LAMMPS error or a dead worker), `timeout` (past the study's wall-clock limit). Killed and
 timed-out runs are not stored as finished, so a re-run computes them again.
 """
@@ -34,7 +35,7 @@ from .render import DECK_NAME, render_deck, template_hash
 from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
 from .store import Store, state_hash
 from .study import Study, StudyError
-from .validity import assess
+from .validity import EARLY_SAMPLES, assess
 
 # A run is quasi-static when the platens carry the same load and little of the work done
 # is kinetic: thresholds at the peak, see README "Numerics".
@@ -44,7 +45,7 @@ RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy fro
 STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 4
+POSTPROCESS_VERSION = 5
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -251,7 +252,18 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
     work = work_J(curve)
     late = work > 0.05 * max(work.max(), 1e-30)
     if np.any(curve[late, 4] > RUNAWAY_KINETIC_RATIO * work[late]):
-        return "unstable", "kinetic energy exceeded the work done by the platens"
+        if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES:
+            # energy with no work: the jaws knocked discs loose at the first touch, and those
+            # fly on (measured at tau_c = 0.01 MPa: the load is 0 from the second sample)
+            m = study.initial
+            return "collapsed", (
+                f"the specimen came apart before the jaws loaded it (maximum "
+                f"{curve[:, 1].max():.3g} kN in the first samples; loose discs then carried "
+                f"more kinetic energy than the jaws' work): bonds of sigma_c {m.sigma_c:g} and "
+                f"tau_c {m.tau_c:g} MPa cannot hold this packing together: raise them")
+        return "unstable", ("kinetic energy exceeded the work done by the jaws after they had "
+                            "loaded the disc: a numerical blow-up; lower "
+                            "numerics.timestep_factor")
     peak = int(np.argmax(curve[:, 1]))
     if curve[-1, 1] < (1 - study.loading.drop_fraction) * curve[peak, 1] and peak > 0:
         return "ok", ""

@@ -80,11 +80,16 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
     best = max(_error_percent(cal.best().result, target).values())
     assert best < first and cal.best().kind in ("secant", "resweep")
     assert summary["iterations"] >= 1
-    # the trust region: no iteration lands further off than the estimate it started from by
-    # more than the packing's own roughness (measured: within 3x on this disc)
-    for s in later:
-        if s.result["status"] == "ok":
-            assert max(_error_percent(s.result, target).values()) < 3 * first + 5
+    # the trust region: no secant step moves a free parameter by more than one sweep step
+    # from the best point found before it (a 2-step move once took this twin from 1.9 % to 9 %)
+    steps = cal.fits[0][1]
+    for i, s in enumerate(cal.history):
+        if s.kind != "secant":
+            continue
+        before = [h for h in cal.history[1:i] if h.result["status"] == "ok"]
+        best_before = min(before, key=lambda h: max(_error_percent(h.result, target).values()))
+        for p in ("E_c", "sigma_c"):
+            assert abs(s.x[p] - best_before.x[p]) <= steps[p] * (1 + 1e-9), (p, s.x, best_before.x)
 
 
 def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_path, store):
