@@ -227,8 +227,10 @@ def cmd_calibrate(args) -> int:
               f"{h['error_percent']['displacement']:.1f} %; "
               f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
         if summary.get("valid") is False:
-            print(f"warning: the verified point is not a valid test on every packing: "
-                  f"{v['invalid_reason']}")
+            members = v.get("members") or [v]
+            bad = [m for m in members if m.get("valid") is False]
+            print(f"warning: {len(bad)} of {len(members)} packing(s) at the estimate are not "
+                  f"valid tests (first: {bad[0].get('invalid_reason')}); see the report")
         print(f"report: {report}")
     return 0 if summary["converged"] else 1
 

@@ -22,7 +22,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from .fit import RESPONSES
 from .study import Study
 
 # worst first: the status an ensemble takes from its members
@@ -111,7 +110,3 @@ def run_ensembles(studies: list[Study], store, *, workers=None, scheduler=None,
 
 def run_ensemble(study: Study, store, **kwargs) -> dict:
     return run_ensembles([study], store, **kwargs)[0]
-
-
-def response(result: dict) -> np.ndarray:
-    return np.array([result[r] for r in RESPONSES])

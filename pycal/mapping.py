@@ -114,7 +114,12 @@ def shear_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> li
     force = np.hypot(probe[:, 2], probe[:, 3])
     intact = probe[:, 4] > 0
     peak = float(force[intact].max()) if probe[-1, 4] == 0 else math.nan   # it must break
-    return [Check("shear: peak bond force = F_sc", peak, f_sc, "N")]
+    # the shear displacement is the arc L * omega * t (no stretch on the circle)
+    arc = length * omega * probe[:, 0]
+    sel = intact & (force > 0.1 * f_sc) & (force < 0.9 * f_sc)
+    slope = np.polyfit(arc[sel], force[sel], 1)[0]
+    return [Check("shear: peak bond force = F_sc", peak, f_sc, "N"),
+            Check("shear: stiffness = k_s = k_r / kn_ks", float(slope), k_s, "N/m")]
 
 
 def press_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3) -> list[Check]:

@@ -111,8 +111,12 @@ def _plot_history(cal, path: Path) -> None:
     ax.axhline(cal.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
     ax.set_xticks(n, [s.kind for s in cal.history], rotation=45, fontsize=7)
     ax.set_ylabel("error against target (%)")
-    ax.legend(fontsize=8)
+    _finish(plt, fig, ax, path)
+
+
+def _finish(plt, fig, ax, path: Path) -> None:
     ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -154,8 +158,8 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
         Path(run_dir) / "result.json").exists() else {}
     if result.get("initiation_y_mm") is not None:
         ax.plot(result["initiation_x_mm"], result["initiation_y_mm"], "*", color="orange",
-                ms=16, mec="k", label="first failure (valid)" if result.get("valid") else
-                "first failure (invalid test)")
+                ms=16, mec="k", label="splitting crack started (valid test)" if result.get(
+                    "valid") else "splitting crack started (invalid test)")
     ax.set_xlim(-1.1 * r, 1.1 * r)
     ax.set_ylim(-1.1 * r, 1.1 * r)
     ax.set_aspect("equal")
@@ -176,7 +180,7 @@ def _plot_band(result: dict, target: dict, path: Path) -> None:
     curves = [c for c in curves if len(c)]
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     if curves:
-        grid = np.linspace(0, min(c[-1, 0] for c in curves), 200)
+        grid = np.linspace(0, min(c[-1, 0] for c in curves), 200)     # while all still load
         loads = np.array([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
         for c, m in zip(curves, result["members"], strict=False):
             ax.plot(c[:, 0], c[:, 1], color="0.7", lw=0.8)
@@ -188,11 +192,7 @@ def _plot_band(result: dict, target: dict, path: Path) -> None:
             label="target peak")
     ax.set_xlabel("jaw displacement (mm)")
     ax.set_ylabel("load (kN)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path)
 
 
 def se_against_n(result: dict) -> list[dict]:

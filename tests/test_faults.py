@@ -148,8 +148,14 @@ def test_two_sweeps_on_one_store_at_once(tmp_path):
     assert len(runs) == 5 and not _unfinished(root)
     for key in runs:
         json.loads((root / key / "result.json").read_text())     # every result readable
-    table = next((root / "sweeps").glob("twins-*/sweep.csv")).read_text()
-    assert table.count("\n") == 6 and ",ok," in table
+    import csv
+    with open(next((root / "sweeps").glob("twins-*/sweep.csv")), newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 5 and [r["status"] for r in rows] == ["ok"] * 5
+    for row in rows:            # each row is the stored run's own peak, to the digit
+        stored = json.loads((Path(row["run_dir"]) / "result.json").read_text())
+        assert float(row["peak_load_kN"]) == stored["peak_load_kN"]
+        assert float(row["peak_displacement_mm"]) == stored["peak_displacement_mm"]
 
 
 def test_wall_clock_limit_gives_timeout_and_stores_nothing(tmp_path, store_root):
@@ -197,6 +203,11 @@ def test_run_key_changes_with_every_field_family(small_study, tmp_path, monkeypa
     monkeypatch.setattr(run_module, "lammps_info", lambda: {"version": 20990101,
                                                             "package": "other"})
     keys["lammps version"] = run_key(small_study)
+    monkeypatch.setattr(run_module, "__version__", "0.0.0-other")
+    keys["pycal version"] = run_key(small_study)
+    monkeypatch.undo()
+    monkeypatch.setattr(run_module, "POSTPROCESS_VERSION", run_module.POSTPROCESS_VERSION + 1)
+    keys["result rules"] = run_key(small_study)
     assert base not in keys.values()
     assert len(set(keys.values())) == len(keys)
 

@@ -158,8 +158,14 @@ def test_cli_fit_and_optimize_without_lammps(tmp_path):
     fit = json.loads(proc.stdout.strip().splitlines()[-1])
     assert fit["coefficients"]["peak_load_kN"]["E_c"] == pytest.approx(-0.778, abs=1e-9)
     assert fit["intercepts"]["peak_displacement_mm"] == pytest.approx(0.657, abs=1e-9)
+    # the JSON line `pycal fit --json` prints is a fit `pycal optimize --fit` takes
+    (tmp_path / "printed.json").write_text(proc.stdout.strip().splitlines()[-1])
+    printed = pycal("optimize", study, "--fit", tmp_path / "printed.json", "--json")
+    assert printed.returncode == 0, printed.stderr
     proc = pycal("optimize", study, "--fit", tmp_path / "fit" / "fit.json", "--json")
     assert proc.returncode == 0, proc.stderr
+    assert printed.stdout.splitlines()[-1].split('"outputs"')[0] == \
+        proc.stdout.splitlines()[-1].split('"outputs"')[0]
     est = json.loads(proc.stdout.strip().splitlines()[-1])
     assert est["unique"] is False
     assert est["predicted"]["peak_load_kN"] == pytest.approx(27.29, rel=1e-6)
@@ -184,3 +190,53 @@ def test_cli_optimize_bad_input_exits_2(tmp_path, constraint, load, fault):
         proc = pycal("optimize", study, "--fit", tmp_path / "missing.json")
     assert proc.returncode == 2
     assert fault in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_results_with_a_seed_column_fit_the_ensemble_means(tmp_path):
+    """Four packings' rows per state point: the fit takes their mean and its standard error
+    (computed here by hand) and weights the lines by it."""
+    import numpy as np
+
+    from pycal.fit import read_results_csv
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for x in paper_rows():
+        for seed in range(1, 5):
+            rows.append({**x, "seed": seed,
+                         "peak_load_kN": x["peak_load_kN"] + rng.normal(0, 1.0),
+                         "peak_displacement_mm": x["peak_displacement_mm"] + rng.normal(0, 0.01)})
+    path = tmp_path / "members.csv"
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    means = read_results_csv(path)
+    assert len(means) == len(paper_rows())
+    centre = next(m for m in means if all(m[p] == X0[p] for p in PARAMETERS))
+    loads = [r["peak_load_kN"] for r in rows if all(r[p] == X0[p] for p in PARAMETERS)]
+    assert centre["peak_load_kN"] == pytest.approx(np.mean(loads), rel=1e-12)
+    assert centre["peak_load_se_kN"] == pytest.approx(np.std(loads, ddof=1) / 2, rel=1e-12)
+    fit = fit_table(means, X0, list(PARAMETERS), 0.7)
+    # the sigma_c slope is 0.105 kN/MPa with unit noise on 4 packings over +- 40 MPa: its
+    # standard error is about 0.5 / sqrt(sum (x - xm)^2) = 0.5 / 63 = 0.008
+    assert fit.slopes["peak_load_kN"]["sigma_c"] == pytest.approx(0.105, abs=3 * 0.008)
+    assert 0.004 < fit.slope_se["peak_load_kN"]["sigma_c"] < 0.016
+
+
+def test_curve_match_gives_the_table_5_figures():
+    """A simulated curve 10 % above a linear lab curve: the load error is 10 % at every
+    displacement, and R^2 = 1 - sum (0.1 y)^2 / sum (y - mean)^2, by hand for y = 10 d."""
+    import numpy as np
+
+    from pycal.report import curve_comparison
+
+    d = np.linspace(0.0, 0.6, 61)
+    lab = tuple(zip(d, 10 * d, strict=True))
+    sim = np.c_[d, 11 * d, 11 * d, 11 * d, 0 * d]
+    out = curve_comparison(sim, lab, (0.1, 0.3, 0.6))
+    y = 10 * d
+    r2 = 1 - np.sum((0.1 * y) ** 2) / np.sum((y - y.mean()) ** 2)
+    assert out["curve_r2"] == pytest.approx(r2, rel=1e-12)
+    assert out["relative_error_percent"] == pytest.approx(
+        {"0.1": 10.0, "0.3": 10.0, "0.6": 10.0}, rel=1e-9)

@@ -1,4 +1,5 @@
-"""The microparameter mapping, proven on few-particle decks with the real LAMMPS."""
+"""The microparameter mapping, proven on few-particle decks with the real LAMMPS: each figure
+against its analytic value from DESIGN.md's mapping (E_c = 9 GPa, t = 50 mm)."""
 
 from __future__ import annotations
 
@@ -8,44 +9,57 @@ from pycal.mapping import lattice_strip, press_pair, pull_pair, shear_pair
 from pycal.study import Microparameters
 
 MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0)
+# Springs are linear: a fitted stiffness comes out exact to round-off (measured 1e-11 to
+# 1e-13), so 1e-6 catches any factor in the mapping while leaving room for the fit.
+STIFFNESS = 1e-6
+# A pair is loaded in 2000 equal steps to its breaking force, so the last intact sample is one
+# step, 0.05 %, below it (measured 0.0500 %): 0.06 % allows that step and round-off only.
+BREAK = 0.0006
 
 
-def _check(checks, tolerance):
-    for c in checks:
-        assert c.error <= tolerance, f"{c.name}: {c.measured} vs {c.expected} {c.unit}"
+def _by_name(checks):
+    return {c.name.split(":")[1].split("=")[0].strip(): c for c in checks}
 
 
-def test_bonded_pair_pulled_apart_breaks_at_f_rc(tmp_path):
-    # The pair is loaded in ~2000 equal steps to its breaking force, so the last intact sample
-    # is within one step (0.05 %) of F_rc; 0.2 % leaves room for that step and round-off.
-    _check(pull_pair(tmp_path, MICRO), 0.002)
+def test_bonded_pair_pulled_apart_breaks_at_f_rc_with_stiffness_k_r(tmp_path):
+    checks = _by_name(pull_pair(tmp_path, MICRO))
+    assert checks["peak bond force"].error <= BREAK, checks["peak bond force"]
+    assert checks["stiffness"].error <= STIFFNESS, checks["stiffness"]
 
 
-def test_bonded_pair_sheared_breaks_at_f_sc(tmp_path):
-    # as above: ~2000 steps to the break, so within 0.2 %
-    _check(shear_pair(tmp_path, MICRO), 0.002)
+@pytest.mark.parametrize("kn_ks", [1.0, 2.5])
+def test_bonded_pair_sheared_breaks_at_f_sc_with_stiffness_k_s(tmp_path, kn_ks):
+    micro = Microparameters(E_c=9.0, kn_ks=kn_ks, mu=1.0, sigma_c=30.0, tau_c=45.0)
+    checks = _by_name(shear_pair(tmp_path, micro))
+    assert checks["peak bond force"].error <= BREAK, checks["peak bond force"]
+    # k_s = k_r / kn_ks: a kn_ks that did not reach the bond is off by 150 % at 2.5
+    assert checks["stiffness"].error <= STIFFNESS, checks["stiffness"]
 
 
 def test_unequal_discs_use_the_smaller_radius(tmp_path):
-    # A = 2 min(R1, R2) t: swapping the radii must not change the breaking force (0.2 % as above)
-    _check(pull_pair(tmp_path, MICRO, r1=1.5e-3, r2=1.0e-3), 0.002)
+    # A = 2 min(R1, R2) t: swapping the radii must not change the breaking force
+    checks = _by_name(pull_pair(tmp_path, MICRO, r1=1.5e-3, r2=1.0e-3))
+    assert checks["peak bond force"].error <= BREAK
 
 
 def test_pressed_contact_has_k_n(tmp_path):
-    # a linear spring fitted over 2000 samples: exact to round-off, 0.1 % is generous
-    _check(press_pair(tmp_path, MICRO), 0.001)
+    (check,) = press_pair(tmp_path, MICRO)
+    assert check.error <= STIFFNESS, check
 
 
-def test_triangular_lattice_strip_modulus_and_poisson(tmp_path):
-    # The strip has free edges, which soften it in proportion to 1/width: measured 6.2 % low
-    # at 10 columns and 2.9 % at 20 (this test), with Poisson's ratio 1.2 % off. 4 % and 3 %
-    # bound the edge effect at 20 columns; a wrong mapping (e.g. k_r = 2 E_c A / L) is off by 50 %+.
-    modulus, poisson = lattice_strip(tmp_path, MICRO)
-    assert modulus.error <= 0.04, f"{modulus.measured} vs {modulus.expected} GPa"
-    assert poisson.error <= 0.03, f"{poisson.measured} vs 1/3"
+def test_triangular_lattice_modulus_extrapolated_to_infinite_width(tmp_path):
+    """Free edges soften a strip in proportion to 1 / width (6.2 % at 10 columns, 2.9 % at
+    20): E(w) = E_inf (1 - c / w), so two widths give E_inf = (20 E_20 - 10 E_10) / 10, which
+    must be 2 E_c / sqrt(3) (measured 0.53 % high; 1 % bounds it, while a 1 % error in k_r
+    would show as 1 % more). Poisson's ratio 1/3 at 20 columns: measured 1.2 % off, 1.5 %."""
+    narrow, _ = lattice_strip(tmp_path / "w10", MICRO, columns=10)
+    wide, poisson = lattice_strip(tmp_path / "w20", MICRO, columns=20)
+    infinite = (20 * wide.measured - 10 * narrow.measured) / 10
+    assert abs(infinite / wide.expected - 1) <= 0.01, (narrow.measured, wide.measured)
+    assert poisson.error <= 0.015, poisson.measured
 
 
 @pytest.mark.parametrize("sigma_c", [10.0, 90.0])
 def test_breaking_force_scales_with_sigma_c(tmp_path, sigma_c):
     micro = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=sigma_c, tau_c=45.0)
-    _check(pull_pair(tmp_path, micro)[:1], 0.002)
+    assert _by_name(pull_pair(tmp_path, micro))["peak bond force"].error <= BREAK

@@ -90,6 +90,20 @@ CASES = {
                                       "constraints[0]", ">="),
     "bad seed": (_set(["specimen", "seed"], 1.5), "specimen.seed", "whole number"),
     "bad study name": (_set(["name"], "x; shell touch pwned"), "name", "characters"),
+    "jaw radius at the disc's": (_set(["loading", "jaw_radius_ratio"], 1.0),
+                                 "loading.jaw_radius_ratio", "above 1"),
+    "unknown loading": (_set(["loading", "platens"], "curved"), "loading.platens",
+                        "one of jaws, flat"),
+    "bearing strips": (_set(["loading", "platens"], "strips"), "loading.platens",
+                       "not modelled"),
+    "ensemble of zero": (_set(["specimen", "ensemble"], 0), "specimen.ensemble", "at least 1"),
+    "target list of one": (_set(["target", "peak_load_kN"], [27.0]), "target.peak_load_kN",
+                           "at least two"),
+    "target list and sd": (lambda r: r["target"].update(peak_load_kN=[27.0, 29.0],
+                                                        peak_load_sd_kN=2.0),
+                           "target.peak_load_sd_kN", "not both"),
+    "negative lab scatter": (_set(["target", "peak_load_sd_kN"], -1.0),
+                             "target.peak_load_sd_kN", "negative"),
 }
 
 
@@ -209,3 +223,25 @@ def test_rendered_deck_holds_only_known_commands(tmp_path, store_root):
                 assert line.split()[0] in ALLOWED_COMMANDS, line
         assert not re.search(r"\b(shell|python|jump|label)\b", re.sub(r"#.*", "", text))
     assert os.path.basename(re.search(r"read_data\s+(\S+)", deck).group(1)) == "specimen.data"
+
+
+def test_a_study_name_that_reaches_the_deck_executes_nothing(tmp_path, store_root):
+    """The one piece of user text a deck holds is the study name, in a comment. A name made of
+    LAMMPS words (shell, touch, a canary's file name) is rendered, the deck is run by plain
+    LAMMPS, and no file appears: the name reached the deck and stayed a comment."""
+    import subprocess
+
+    from pycal.lammps_env import lmp_executable
+
+    folder = tmp_path / "shell.touch.canary"
+    path = _study(tmp_path, _drop(["name"]), folder=folder.name)    # named by its folder
+    out = tmp_path / "deck"
+    proc = pycal("render", path, "-o", out, "--set", "loading.max_displacement_mm=0.02")
+    assert proc.returncode == 0, proc.stderr
+    deck = (out / "in.brazilian").read_text()
+    hits = [ln for ln in deck.splitlines() if "shell.touch.canary" in ln]
+    assert hits and all(ln.lstrip().startswith("#") for ln in hits)
+    run = subprocess.run([lmp_executable(), "-in", "in.brazilian"], cwd=out,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert not list(out.glob("canary*")) and not list(tmp_path.glob("canary*"))

@@ -1,0 +1,83 @@
+"""Re-measure the README's headline figures; print each beside the README's value.
+
+    python benchmarks/readme_figures.py
+
+Takes about two minutes on two cores (stored runs are reused). The tables of the README name
+their own scripts; this one covers the figures the text leans on.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+from pycal.mapping import lattice_strip, press_pair, pull_pair, shear_pair
+from pycal.run import run_study
+from pycal.store import Store
+from pycal.study import Microparameters, load_study
+from pycal.sweep import run_studies
+
+ROOT = Path(__file__).resolve().parent.parent
+C35_POINT = {"E_c": 4.206, "kn_ks": 1.008, "mu": 1.24, "sigma_c": 11.63, "tau_c": 112.7}
+# (what, README value); the order is the order of `measure`
+README = [
+    ("mapping: pulled pair peak force, N", 2998.5),
+    ("mapping: pulled pair stiffness k_r, N/m", 3.6e8),
+    ("mapping: sheared pair peak force, N", 4497.75),
+    ("mapping: sheared pair stiffness k_s, N/m", 3.6e8),
+    ("mapping: pressed pair k_n, N/m", 4.5e8),
+    ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
+    ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
+    ("C35 seed 1 at Table 2 (jaws): peak load, kN", None),
+    ("small disc, seed 1, initial values: peak load, kN", 6.971),
+    ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
+    ("C35 jaws at the calibration point, seeds 1-12: mean peak, kN", 25.81),
+    ("C35 jaws at the calibration point, seeds 1-12: CoV", 0.23),
+]
+
+
+def measure() -> list[float]:
+    micro = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0)
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        pull = pull_pair(tmp / "pull", micro)
+        shear = shear_pair(tmp / "shear", micro)
+        out += [pull[0].measured, pull[1].measured, shear[0].measured, shear[1].measured,
+                press_pair(tmp / "press", micro)[0].measured]
+        narrow = lattice_strip(tmp / "w10", micro, columns=10)[0].measured
+        wide, poisson = lattice_strip(tmp / "w20", micro, columns=20)
+        out += [(20 * wide.measured - 10 * narrow) / 10, poisson.measured]
+    store = Store()
+    c35 = load_study(ROOT / "decks" / "c35" / "study.yaml")
+    c35 = replace(c35, specimen=replace(c35.specimen, ensemble=1))
+    out.append(run_study(c35, store)["peak_load_kN"])
+    small = load_study(ROOT / "decks" / "small" / "study.yaml")
+    out.append(run_study(small, store)["peak_load_kN"])
+    stiff, stiffer = (run_study(small.with_microparameters(E_c=e), store)["peak_load_kN"]
+                      for e in (90.0, 900.0))
+    out.append(stiffer / stiff - 1)
+    point = c35.with_microparameters(**C35_POINT)
+    peaks = [r["peak_load_kN"] for r in run_studies(
+        [replace(point, specimen=replace(point.specimen, seed=s)) for s in range(1, 13)],
+        store, workers=2, progress=False)]
+    mean = statistics.mean(peaks)
+    out += [mean, statistics.stdev(peaks) / mean]
+    return out
+
+
+def main() -> int:
+    print("| figure | README | measured | difference |")
+    print("|---|---:|---:|---:|")
+    for (what, readme), value in zip(README, measure(), strict=True):
+        diff = "-" if readme is None else f"{100 * (value - readme) / abs(readme):+.2f} %"
+        print(f"| {what} | {'-' if readme is None else format(readme, '.5g')} | "
+              f"{value:.5g} | {diff} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
