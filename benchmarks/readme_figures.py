@@ -31,7 +31,7 @@ README = [
     ("mapping: pressed pair k_n, N/m", 4.5e8),
     ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
     ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
-    ("C35 seed 1 at Table 2 (jaws): peak load, kN", None),
+    ("C35 seed 1 at Table 2 (jaws): peak load, kN", 415.6),
     ("small disc, seed 1, initial values: peak load, kN", 6.971),
     ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
     ("C35 jaws at the calibration point, seeds 1-12: mean peak, kN", 25.81),

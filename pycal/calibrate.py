@@ -139,6 +139,7 @@ class Calibration:
         self.fits = []
         self.runs = 0
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
+        self.notes: list[str] = []
 
     def _run(self, kind: str, x: dict, count: int | None = None, offset: int = 0) -> Step:
         """One state point on the ensemble (or on `count` packings from seed + offset)."""
@@ -229,7 +230,11 @@ class Calibration:
                 centre_steps[p] = steps[p] * centre[p] / x0[p]
 
         # 2. sweep, fit, estimate, verify
-        fit = self._sweep(centre, centre_steps)
+        try:
+            fit = self._sweep(centre, centre_steps)
+        except StudyError as exc:
+            raise RuntimeError(f"the sweep round the jump point cannot be fitted: {exc.message}"
+                               f" ({self.left_out} of its points were not quasi-static)") from None
         model = LinearModel(fit.intercepts, fit.coefficients)
         est = self._solve(model, centre, centre_steps, centre)
         verified = self._run("estimate", est.x)
@@ -273,7 +278,12 @@ class Calibration:
             centre = dict(best.x)
             centre_steps = {p: v / 2 for p, v in centre_steps.items()}
             scale = np.array([centre_steps[p] for p in free])
-            fit = self._sweep(centre, centre_steps)
+            try:
+                fit = self._sweep(centre, centre_steps)
+            except StudyError as exc:     # too few usable points to fit: stop, keep the best
+                self.notes.append(f"the finer sweep round the best point could not be fitted "
+                                  f"({exc.message}); stopped there")
+                break
             model = LinearModel(fit.intercepts, fit.coefficients)
             model_used, fit_used = model, fit
             jac = _jacobian(model, free)
@@ -290,6 +300,11 @@ class Calibration:
                            + self.target_se[r] ** 2) ** 0.5 for r in RESPONSES}
         spread = uncertainty(model_used, best.x, free, centre_steps, self.target, response_se,
                              fit_used.slope_se, fit_used.x0)
+        if n == 1 and not any(self.target_se.values()):
+            # one packing and an exact target measure no scatter: an interval would be a lie
+            spread["interval"] = {p: None for p in spread["interval"]}
+            self.notes.append("no intervals: one packing and a target without uncertainty "
+                              "measure no scatter (set specimen.ensemble, or the lab's sd)")
         return {
             "estimate": best.x,
             "verified": _public(best.result),
@@ -306,7 +321,7 @@ class Calibration:
             **spread,
             "holdout": self._holdout(held),
             "valid": best.result.get("valid"),
-            "left_out_not_quasi_static": self.left_out,
+            "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
 

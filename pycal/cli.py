@@ -213,11 +213,14 @@ def cmd_calibrate(args) -> int:
         n = study.specimen.ensemble
         print(f"{study.name}: estimate " + ", ".join(
             f"{p}={val:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if (iv := summary["interval"].get(
-                p)) else " (not identified)" if p in summary["interval"] else "")
+                p)) else " (not identified)" if not summary["identified"].get(p, True) else "")
             for p, val in summary["estimate"].items()))
-        print(f"verified ({n}-packing mean) {v['peak_load_kN']:.4g} +- "
-              f"{_num(v['peak_load_se_kN'])} kN at {v['peak_displacement_mm']:.4g} +- "
-              f"{_num(v['peak_displacement_se_mm'])} mm; errors load {e['load']:.2f} %, "
+        spread = (f"({n}-packing mean) {v['peak_load_kN']:.4g} +- {_num(v['peak_load_se_kN'])}"
+                  f" kN at {v['peak_displacement_mm']:.4g} +- "
+                  f"{_num(v['peak_displacement_se_mm'])} mm" if n > 1 else
+                  f"(one packing) {v['peak_load_kN']:.4g} kN at "
+                  f"{v['peak_displacement_mm']:.4g} mm")
+        print(f"verified {spread}; errors load {e['load']:.2f} %, "
               f"displacement {e['displacement']:.2f} %; {summary['runs']} LAMMPS runs, "
               f"{summary['iterations']} iterations, {summary['wall_s']:.0f} s")
         print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}): "
@@ -304,6 +307,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pycal: {exc}", file=sys.stderr)
         return 2
     except LammpsUnavailable as exc:
+        print(f"pycal: {exc}", file=sys.stderr)
+        return 1
+    except RuntimeError as exc:       # a step that could not go on (a failed run, no fit)
         print(f"pycal: {exc}", file=sys.stderr)
         return 1
 

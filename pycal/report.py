@@ -247,8 +247,8 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              "|---|---|---:|---:|---:|---|"]
     for p in PARAMETERS:
         iv = summary["interval"].get(p)
-        cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else
-                "not identified" if p in summary["interval"] else "fixed")
+        cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed" if p not in summary["interval"]
+                else "not identified" if not summary["identified"][p] else "no scatter measured")
         lines.append(f"| {p} | {PARAMETER_UNITS[p]} | {summary['jump']['from'][p]:.5g} | "
                      f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} | {cell} |")
     lines += ["", "Singular values of the scaled response matrix: "
@@ -324,6 +324,8 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"load {cal.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
               "", "![cracks](cracks.png)", "",
               f"Verified run folder: `{best.result['run_dir']}`", ""]
+    for note in summary.get("notes", []):
+        lines += [f"Note: {note}.", ""]
     if summary.get("left_out_not_quasi_static"):
         lines += [f"{summary['left_out_not_quasi_static']} sweep point(s) were not quasi-static "
                   "and were left out of the fits.", ""]
