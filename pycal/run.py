@@ -45,7 +45,7 @@ RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy fro
 STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 5
+POSTPROCESS_VERSION = 6
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -252,7 +252,11 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
     work = work_J(curve)
     late = work > 0.05 * max(work.max(), 1e-30)
     if np.any(curve[late, 4] > RUNAWAY_KINETIC_RATIO * work[late]):
-        if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES:
+        # a collapse moves discs no faster than the jaws knock them (at most twice their
+        # speed); a blow-up far faster (small disc: this bound is 3e-4 J, the tau_c = 0.01
+        # collapse reached 7e-7 J, timestep-factor-1.4 blow-ups 0.06-0.6 J)
+        knocked_J = 0.5 * facts.get("mass_kg", 0.0) * (2 * facts.get("platen_speed_m_s", 0.0)) ** 2
+        if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES and curve[:, 4].max() <= knocked_J:
             # energy with no work: the jaws knocked discs loose at the first touch, and those
             # fly on (measured at tau_c = 0.01 MPa: the load is 0 from the second sample)
             m = study.initial
@@ -318,6 +322,8 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     wall_s = time.perf_counter() - start
     curve = read_curve(scratch)
     facts = _log_facts(scratch)
+    facts["mass_kg"] = float(study.specimen.density_kg_m3 * packing.thickness_m * np.pi
+                             * np.sum(packing.r_m**2))
     status, reason = _status(outcome, message, curve, study, facts)
     if status in ("failed", "unstable") and outcome != "done":
         reason = f"{reason}\n--- last lines of log.lammps ---\n{_tail(scratch / 'log.lammps')}"

@@ -91,12 +91,15 @@ def test_tiny_shear_strength_is_a_collapse_not_a_blow_up(small_study, store):
     assert "raise them" in result["reason"] and "tau_c 0.01" in result["reason"]
 
 
-def test_a_timestep_past_the_limit_blows_up_and_says_so(small_study, tmp_path, monkeypatch):
+@pytest.mark.parametrize("kn_ks", [1.0, 20.0])
+def test_a_timestep_past_the_limit_blows_up_and_says_so(small_study, tmp_path, monkeypatch,
+                                                        kn_ks):
     # factor 1.4 (twice the refused limit 0.7) blew up in benchmarks/timestep_stability.py;
-    # the guard is bypassed here to see the run fail as a run
+    # the guard is bypassed here to see the run fail as a run. At kn_ks 20 the blow-up comes
+    # in the first samples, like a collapse, but with 2000 times the energy of knocked discs
     monkeypatch.setattr(run_module, "STABLE_TIMESTEP_FACTOR", 10.0)
-    result = run_study(replace(small_study, numerics=replace(small_study.numerics,
-                                                             timestep_factor=1.4)),
+    result = run_study(replace(small_study.with_microparameters(kn_ks=kn_ks),
+                               numerics=replace(small_study.numerics, timestep_factor=1.4)),
                        Store(tmp_path))
     assert result["status"] == "unstable", result["reason"]
     assert result["reason"]
