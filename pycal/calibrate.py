@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .ensemble import run_ensemble
-from .fit import RESPONSE_SE, RESPONSES, fit_table
-from .optimize import Z95, LinearModel, misfit, solve, uncertainty
+from .fit import RESPONSE_SE, RESPONSES, fit_table, stiffness_slopes
+from .optimize import Z95, LinearModel, misfit, solve, uncertainty, with_stiffness
+from .run import initial_slope_kN_per_mm
 from .store import Store
 from .study import PARAMETERS, Study, StudyError
 from .sweep import check_design, design, member_rows, run_points, table_rows
@@ -306,6 +307,7 @@ class Calibration:
             self.notes.append("no intervals: one packing and a target without uncertainty "
                               "measure no scatter (set specimen.ensemble, or the lab's sd)")
         return {
+            "with_stiffness": self._with_stiffness(model_used, best),
             "estimate": best.x,
             "verified": _public(best.result),
             "error_percent": {"load": best.errors["peak_load_kN"],
@@ -324,6 +326,23 @@ class Calibration:
             "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
+
+    def _with_stiffness(self, model: LinearModel, best: Step) -> dict | None:
+        """What the lab curve's initial stiffness, as a third target, would pin. Its value is
+        the lab curve's (10-50 % of its maximum), or, with no curve, the verified ensemble's."""
+        centre, steps, _, rows, _ = self.fits[-1]
+        usable = [r for r in rows if r["status"] == "ok" and r.get("quasi_static") is not False]
+        slopes = stiffness_slopes(usable, centre, self.study.free(),
+                                  self.study.calibration.r2_threshold)
+        curve = self.study.target.curve
+        stiffness = (initial_slope_kN_per_mm(np.array(curve)) if curve
+                     else best.result.get("initial_slope_kN_per_mm"))
+        if not stiffness:
+            return None
+        return {"target_kN_per_mm": stiffness,
+                "source": "the lab curve" if curve else "the verified ensemble (no lab curve)",
+                "slopes": slopes, **with_stiffness(model, slopes, self.study.free(), steps,
+                                                   self.target, stiffness)}
 
     def _holdout(self, held: Step) -> dict:
         r = held.result

@@ -66,7 +66,8 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
         out["reason"] = ""
     for key, se_key in (("peak_load_kN", "peak_load_se_kN"),
                         ("peak_displacement_mm", "peak_displacement_se_mm"),
-                        ("splitting_strength_MPa", "splitting_strength_se_MPa")):
+                        ("splitting_strength_MPa", "splitting_strength_se_MPa"),
+                        ("initial_slope_kN_per_mm", "initial_slope_se_kN_per_mm")):
         out[key], out[se_key] = mean_se(r.get(key) for r in ok)
     sd = out["peak_load_se_kN"] * math.sqrt(len(ok)) if len(ok) > 1 else None
     out["peak_load_cov"] = sd / out["peak_load_kN"] if sd is not None else None

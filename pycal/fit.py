@@ -174,6 +174,23 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
                at_x0_se=at_x0_se, points=points)
 
 
+def stiffness_slopes(rows: list[dict], x0: dict, parameters: list[str],
+                     threshold: float = 0.7) -> dict:
+    """Slopes of the initial stiffness (initial_slope_kN_per_mm) per parameter over the same
+    one-at-a-time rows, with the R^2 rule: the row a lab curve's stiffness would add."""
+    out = {}
+    for p in parameters:
+        sel = [row for row in rows if row.get("initial_slope_kN_per_mm") is not None
+               and all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+        xs = np.array([row[p] for row in sel])
+        if len(np.unique(xs)) < 2:
+            out[p] = 0.0
+            continue
+        slope, _, r2, _ = _line(xs, np.array([row["initial_slope_kN_per_mm"] for row in sel]))
+        out[p] = slope if r2 >= threshold else 0.0
+    return out
+
+
 def fit_markdown(fit: Fit, parameters: list[str]) -> str:
     lines = ["| parameter | a_i (kN per unit) | fitted +- se | R^2 (load) | b_i (mm per unit) | "
              "fitted +- se | R^2 (disp.) |", "|---|---:|---:|---:|---:|---:|---:|"]

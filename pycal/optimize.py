@@ -176,9 +176,7 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     w = np.array([1.0 / abs(target[r]) for r in RESPONSES])
     s = np.array([abs(steps[p]) for p in free])
     jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
-    m = w[:, None] * jac * s[None, :]
-    u, sv, vt = np.linalg.svd(m, full_matrices=False)
-    pinned = sv > IDENTIFIED_SINGULAR_RATIO * sv.max() if sv.max() > 0 else sv > 0
+    u, sv, vt, pinned, identified, combinations = _pinned(jac, w, s, free)
     var_y = np.array([response_se[r] ** 2 for r in RESPONSES], dtype=float)
     if slope_se and x0:
         var_y += np.array([sum((slope_se[r].get(p, 0.0) * (x[p] - x0[p])) ** 2 for p in free)
@@ -186,11 +184,34 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     ur, vr, svr = u[:, pinned], vt[pinned].T, sv[pinned]
     cov_z = vr @ np.diag(1 / svr) @ ur.T @ np.diag(w**2 * var_y) @ ur @ np.diag(1 / svr) @ vr.T
     cov_x = cov_z * np.outer(s, s)
-    projection = np.sqrt(np.sum(vr**2, axis=1)) if len(svr) else np.zeros(len(free))
-    identified = {p: bool(projection[k] >= IDENTIFIED_PROJECTION) for k, p in enumerate(free)}
     interval = {p: ([x[p] - Z95 * math.sqrt(cov_x[k, k]), x[p] + Z95 * math.sqrt(cov_x[k, k])]
                     if identified[p] else None) for k, p in enumerate(free)}
-    combinations = [" + ".join(f"{v:.2f} {p}" for v, p in zip(vt[i], free, strict=True)
-                               if abs(v) >= 0.05) for i in range(len(sv)) if pinned[i]]
     return {"interval": interval, "identified": identified,
             "singular_values": [float(v) for v in sv], "pinned_combinations": combinations}
+
+
+def _pinned(jac: np.ndarray, w: np.ndarray, s: np.ndarray, free: list[str]):
+    """SVD of the scaled response matrix W J S: singular values, the pinned directions and
+    which parameters lie in them (see `uncertainty`)."""
+    u, sv, vt = np.linalg.svd(w[:, None] * jac * s[None, :], full_matrices=False)
+    pinned = sv > IDENTIFIED_SINGULAR_RATIO * sv.max() if sv.max() > 0 else sv > 0
+    vr = vt[pinned].T
+    projection = np.sqrt(np.sum(vr**2, axis=1)) if pinned.any() else np.zeros(len(free))
+    identified = {p: bool(projection[k] >= IDENTIFIED_PROJECTION) for k, p in enumerate(free)}
+    combinations = [" + ".join(f"{v:.2f} {p}" for v, p in zip(vt[i], free, strict=True)
+                               if abs(v) >= 0.05) for i in range(len(sv)) if pinned[i]]
+    return u, sv, vt, pinned, identified, combinations
+
+
+def with_stiffness(model: LinearModel, stiffness_slopes: dict, free: list[str], steps: dict,
+                   target: dict, stiffness_target: float) -> dict:
+    """What a third target, the initial stiffness of the lab curve, would pin: the singular
+    values and identified parameters of the scaled response matrix with its row added (the
+    stiffness slopes per parameter, fitted like the others)."""
+    w = np.array([1.0 / abs(target[r]) for r in RESPONSES] + [1.0 / abs(stiffness_target)])
+    s = np.array([abs(steps[p]) for p in free])
+    jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES]
+                   + [[stiffness_slopes.get(p, 0.0) for p in free]])
+    _, sv, _, _, identified, combinations = _pinned(jac, w, s, free)
+    return {"singular_values": [float(v) for v in sv], "identified": identified,
+            "pinned_combinations": combinations}

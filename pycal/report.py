@@ -257,6 +257,15 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "Intervals propagate the ensemble's and the target's standard errors and the "
               "slopes' errors through the fitted model; a parameter outside the pinned "
               "directions has no interval.", ""]
+    ws = summary.get("with_stiffness")
+    if ws:
+        pinned = [p for p, ok in ws["identified"].items() if ok]
+        lines += [f"A third target, the initial stiffness ({ws['target_kN_per_mm']:.4g} kN/mm, "
+                  f"from {ws['source']}), would add its row (slopes "
+                  + ", ".join(f"{p} {v:.3g}" for p, v in ws["slopes"].items()) + " kN/mm per "
+                  "unit): singular values "
+                  + ", ".join(f"{v:.3g}" for v in ws["singular_values"])
+                  + f"; identified: {', '.join(pinned) or 'none'}.", ""]
     v = summary["verified"]
     lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
               f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",

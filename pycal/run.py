@@ -275,6 +275,15 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
                        f"{facts.get('max_displacement_mm', 0):.4g} mm")
 
 
+def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
+    """The rise's slope between 10 % and 50 % of the peak load (columns displacement_mm,
+    load_kN): before any bond breaks, so it scales with E_c alone."""
+    peak = int(np.argmax(curve[:, 1]))
+    rise = curve[: peak + 1]
+    sel = (rise[:, 1] >= 0.1 * curve[peak, 1]) & (rise[:, 1] <= 0.5 * curve[peak, 1])
+    return float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
+
+
 def _summary(curve: np.ndarray) -> dict:
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
         return {"peak_load_kN": None, "peak_displacement_mm": None}
@@ -292,9 +301,7 @@ def _summary(curve: np.ndarray) -> dict:
     # kinetic energy while loading: the window's median, so the burst of the split itself (at
     # the peak sample) does not count as inertia of the loading
     kinetic_ratio = float(np.median(window[:, 4])) / work_to_peak if work_to_peak > 0 else 0.0
-    rise = curve[: peak + 1]
-    sel = (rise[:, 1] >= 0.1 * load) & (rise[:, 1] <= 0.5 * load)
-    slope = float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
+    slope = initial_slope_kN_per_mm(curve[:, :2])
     return {"peak_load_kN": float(load), "peak_displacement_mm": float(disp),
             "imbalance_at_peak": float(imbalance), "kinetic_to_work_at_peak": float(kinetic_ratio),
             "quasi_static": bool(imbalance <= IMBALANCE_LIMIT and

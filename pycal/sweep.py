@@ -21,7 +21,8 @@ from .store import Store, state_hash
 from .study import PARAMETERS, Study, StudyError
 
 TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm",
-                 "peak_load_se_kN", "peak_displacement_se_mm", "ensemble", "valid", "quasi_static",
+                 "peak_load_se_kN", "peak_displacement_se_mm", "initial_slope_kN_per_mm",
+                 "ensemble", "valid", "quasi_static",
                  "wall_s", "run_dir"]
 MEMBER_COLUMNS = [*PARAMETERS, "seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
                   "run_dir"]

@@ -124,6 +124,12 @@ def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_pa
     assert abs(np.mean(loads) - target["peak_load_kN"]) <= 2 * np.hypot(
         se, target["peak_load_sd_kN"])
     assert hold["consistent"] is True
+    # the initial stiffness as a third target: K ~ E_c before bonds break, so its E_c slope is
+    # K / E_c (measured 0.92 of it: the 10-50 % window already holds a few breaks); it pins E_c
+    stiff = summary["with_stiffness"]
+    ratio = stiff["slopes"]["E_c"] * summary["estimate"]["E_c"] / stiff["target_kN_per_mm"]
+    assert abs(ratio - 1) < 0.12 and stiff["identified"]["E_c"]
+    assert min(stiff["singular_values"]) > min(summary["singular_values"])
 
 
 def test_cli_calibrate_exits_0_when_it_converges_and_writes_the_report(tmp_path, store_root):
