@@ -139,3 +139,28 @@ def test_finer_particles_within_the_limit_run(store_root):
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["status"] == "ok" and result["particles"] > 400
+
+
+def test_bench_quick_measures_every_family_against_its_reference(store_root, small_result):
+    """`pycal bench --quick` on the small disc: every family's rows, and each error recomputed
+    from the table's own peaks against the reference row; the default row is the study's run."""
+    import csv
+    from pathlib import Path
+
+    proc = pycal("bench", SMALL, "--quick", "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    table = Path(proc.stdout.strip().splitlines()[-1].split("tables and plot: ")[1]
+                 .split(",")[1].strip())
+    with open(table, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    families = {r["family"] for r in rows}
+    assert families >= {"reference", "default", "transit times", "timestep factor",
+                        "local damping", "bond damping", "bond types", "resolution"}
+    ref = next(r for r in rows if r["family"] == "reference")
+    for r in rows:
+        if r["status"] == "ok" and r["family"] != "resolution":
+            expected = abs(float(r["peak_load_kN"]) - float(ref["peak_load_kN"])) / float(
+                ref["peak_load_kN"]) * 100
+            assert float(r["load_error_percent"]) == pytest.approx(expected, rel=1e-9)
+    default = next(r for r in rows if r["family"] == "default")
+    assert float(default["peak_load_kN"]) == small_result["peak_load_kN"]

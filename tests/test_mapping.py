@@ -63,3 +63,22 @@ def test_triangular_lattice_modulus_extrapolated_to_infinite_width(tmp_path):
 def test_breaking_force_scales_with_sigma_c(tmp_path, sigma_c):
     micro = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=sigma_c, tau_c=45.0)
     assert _by_name(pull_pair(tmp_path, micro))["peak bond force"].error <= BREAK
+
+
+def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
+    """A pulled pair's bond breaks in tension and a sheared pair's in shear: the classification
+    the crack maps use, on the same snapshots the Brazilian deck writes."""
+    from pycal.mapping import THICKNESS_M, _dt, _pair
+    from pycal.run import classify_breaks
+    from pycal.study import load_study
+
+    from .conftest import SMALL
+
+    study = load_study(SMALL).with_microparameters(**MICRO.as_dict())
+    for scenario, check, mode in (("pull", pull_pair, 0), ("shear", shear_pair, 1)):
+        folder = tmp_path / scenario
+        check(folder, MICRO)
+        packing = _pair(1.0e-3, 1.5e-3, 0.0, True)
+        assert packing.thickness_m == THICKNESS_M
+        cracks = classify_breaks(folder, study, packing, _dt(MICRO, packing), 1.0)
+        assert len(cracks) == 1 and cracks[0, 3] == mode, (scenario, cracks)
