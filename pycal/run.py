@@ -277,7 +277,8 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
 
 def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
     """The rise's slope between 10 % and 50 % of the peak load (columns displacement_mm,
-    load_kN): before any bond breaks, so it scales with E_c alone."""
+    load_kN): mostly before bonds break, so it scales with E_c (C35: 0.8 of K / E_c per GPa,
+    the early breaks in the window make it depend a little on the strengths too)."""
     peak = int(np.argmax(curve[:, 1]))
     rise = curve[: peak + 1]
     sel = (rise[:, 1] >= 0.1 * curve[peak, 1]) & (rise[:, 1] <= 0.5 * curve[peak, 1])
