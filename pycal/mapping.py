@@ -7,6 +7,7 @@ value of DESIGN.md's mapping:
 - shear: a bonded pair sheared (disc 2 on a circle round disc 1, no stretch, no rotation)
          breaks at F_sc = tau_c A;
 - press: an unbonded pair pressed together has k_n = E_c t;
+- wall:  a disc pressed by a rigid flat wall (the jaws' contact law) has k = 2 E_c t;
 - strip: a bonded triangular-lattice strip with the bond shear stiffness off has
          E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
 """
@@ -134,6 +135,21 @@ def press_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3) -> li
     slope = np.polyfit(overlap[sel], force[sel], 1)[0]
     return [Check("press: contact stiffness = k_n = E_c t", float(slope),
                   micro.E_c * 1e9 * THICKNESS_M, "N/m")]
+
+
+def press_wall(folder: Path, micro: Microparameters, r=1.5e-3) -> list[Check]:
+    """A held disc under a rigid flat wall moving onto it: the jaws' contact, k = 2 E_c t."""
+    packing = _pair(r, r, 1e-3, False)               # disc 1 meets the wall; 2-4 never do
+    dt = _dt(micro, packing)
+    gap0, speed = 1e-6, 1e-5 / (2000 * dt)          # 10 um of overlap in ~2000 steps
+    probe = _run(folder, "wall", packing, micro, NUMERICS, timestep_s=dt, speed_m_s=speed,
+                 wall_y0_m=r + gap0, steps=2100)
+    overlap = speed * probe[:, 0] - gap0
+    force = np.abs(probe[:, 1])
+    sel = overlap > 1e-6
+    slope = np.polyfit(overlap[sel], force[sel], 1)[0]
+    return [Check("wall: jaw contact stiffness = 2 E_c t", float(slope),
+                  2 * micro.E_c * 1e9 * THICKNESS_M, "N/m")]
 
 
 def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from pycal.mapping import lattice_strip, press_pair, pull_pair, shear_pair
+from pycal.mapping import lattice_strip, press_pair, press_wall, pull_pair, shear_pair
 from pycal.study import Microparameters
 
 MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0)
@@ -44,6 +44,12 @@ def test_unequal_discs_use_the_smaller_radius(tmp_path):
 
 def test_pressed_contact_has_k_n(tmp_path):
     (check,) = press_pair(tmp_path, MICRO)
+    assert check.error <= STIFFNESS, check
+
+
+def test_disc_pressed_by_a_rigid_wall_has_the_jaw_stiffness(tmp_path):
+    # the jaws and platens use the contact law with k = 2 E_c t (a disc against a rigid body)
+    (check,) = press_wall(tmp_path, MICRO)
     assert check.error <= STIFFNESS, check
 
 
