@@ -158,11 +158,14 @@ class Calibration:
         tol = self.study.calibration.tolerance_percent / 100
         out = {}
         for r in RESPONSES:
-            se = step.result.get(RESPONSE_SE[r]) or 0.0
-            interval = Z95 * (se**2 + self.target_se[r] ** 2) ** 0.5
+            interval = Z95 * self._combined_se(step.result, r)
             out[r] = {"bound": max(tol * self.target[r], interval),
                       "by": "interval" if interval > tol * self.target[r] else "tolerance"}
         return out
+
+    def _combined_se(self, result: dict, r: str) -> float:
+        """The standard error of an ensemble mean combined with the target's own."""
+        return ((result.get(RESPONSE_SE[r]) or 0.0) ** 2 + self.target_se[r] ** 2) ** 0.5
 
     def matches(self, step: Step) -> bool:
         if step.result.get("status") != "ok":
@@ -178,9 +181,7 @@ class Calibration:
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
         self.runs += sum(r["runs"] for r in results)
-        # a run that is not quasi-static is no test: it stays out of the fit, counted
-        rows = [row for row in table_rows(points, results) if row["status"] == "ok"
-                and row.get("quasi_static") is not False]
+        rows = _usable(table_rows(points, results))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
         fit = fit_table(rows, centre, free, self.study.calibration.r2_threshold,
@@ -297,8 +298,7 @@ class Calibration:
         # 5. held out: fresh packings, never used above
         n = study.specimen.ensemble
         held = self._run("holdout", best.x, count=study.calibration.holdout or n, offset=n)
-        response_se = {r: ((best.result.get(RESPONSE_SE[r]) or 0.0) ** 2
-                           + self.target_se[r] ** 2) ** 0.5 for r in RESPONSES}
+        response_se = {r: self._combined_se(best.result, r) for r in RESPONSES}
         spread = uncertainty(model_used, best.x, free, centre_steps, self.target, response_se,
                              fit_used.slope_se, fit_used.x0)
         if n == 1 and not any(self.target_se.values()):
@@ -331,8 +331,7 @@ class Calibration:
         """What the lab curve's initial stiffness, as a third target, would pin. Its value is
         the lab curve's (10-50 % of its maximum), or, with no curve, the verified ensemble's."""
         centre, steps, _, rows, _ = self.fits[-1]
-        usable = [r for r in rows if r["status"] == "ok" and r.get("quasi_static") is not False]
-        slopes = stiffness_slopes(usable, centre, self.study.free(),
+        slopes = stiffness_slopes(_usable(rows), centre, self.study.free(),
                                   self.study.calibration.r2_threshold)
         curve = self.study.target.curve
         stiffness = (initial_slope_kN_per_mm(np.array(curve)) if curve
@@ -355,10 +354,13 @@ class Calibration:
         # consistent: the target within two combined standard errors (held-out mean's and the
         # target's own); a one-packing hold-out has no measured scatter, so it cannot be
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
-            abs(r[k] - self.target[k]) <= 2 * ((r[RESPONSE_SE[k]] or 0.0) ** 2
-                                               + self.target_se[k] ** 2) ** 0.5
-            for k in RESPONSES))
+            abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in RESPONSES))
         return out
+
+
+def _usable(rows: list[dict]) -> list[dict]:
+    """Sweep rows a fit may use: ok, and quasi-static (a run that is not is no test)."""
+    return [row for row in rows if row["status"] == "ok" and row.get("quasi_static") is not False]
 
 
 PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_kN",

@@ -39,11 +39,11 @@ def _print_result(name: str, result: dict) -> None:
 
 def cmd_run(args) -> int:
     from .ensemble import run_ensemble
+    from .run import check_runnable
     from .store import Store
 
     study = load_study(args.study, args.overrides)
-    from .run import check_runnable
-    check_runnable(study)
+    check_runnable(study)       # refused here (exit 2), not as a failed member in the pool
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
     if study.specimen.ensemble == 1 and result.get("run_dir"):

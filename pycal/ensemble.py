@@ -103,8 +103,7 @@ def run_ensembles(studies: list[Study], store, *, workers=None, scheduler=None,
         mine = [(s, r) for (j, s), r in zip(plan, results, strict=True) if j == i]
         agg = aggregate([r for _, r in mine], [s for s, _ in mine], wall_s)
         if len(mine) == 1:
-            agg = {**mine[0][1], **{k: v for k, v in agg.items() if k not in mine[0][1]},
-                   "status": mine[0][1]["status"]}
+            agg = {**agg, **mine[0][1]}       # the run's own keys, the ensemble's added
         out.append(agg)
     return out
 

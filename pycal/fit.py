@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .ensemble import mean_se
 from .study import PARAMETERS, StudyError
 
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
@@ -100,10 +101,7 @@ def _ensemble_means(rows: list[dict]) -> list[dict]:
                "ensemble": len(members)}
         if row["ok"]:
             for resp in RESPONSES:
-                v = np.array([m[resp] for m in members])
-                row[resp] = float(v.mean())
-                row[RESPONSE_SE[resp]] = (float(v.std(ddof=1) / math.sqrt(len(v)))
-                                          if len(v) > 1 else 0.0)
+                row[resp], row[RESPONSE_SE[resp]] = mean_se(m[resp] for m in members)
         out.append(row)
     return out
 

@@ -323,7 +323,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                          f"{_fmt(cmp_best.get('relative_error_percent', {}).get(k))} |")
         lines.append("")
     r = best.result
-    validity = ("a valid test: the first failure started "
+    validity = ("a valid test: the splitting crack started "
                 f"{r.get('initiation_offset_ratio') or 0:.2f} R from the centre and the disc "
                 "split along the loaded diameter" if r.get("valid") else
                 f"NOT a valid test: {r.get('invalid_reason')}")
