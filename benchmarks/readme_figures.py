@@ -14,7 +14,15 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from pycal.mapping import lattice_strip, press_pair, pull_pair, shear_pair
+from pycal.mapping import (
+    bend_pair,
+    lattice_strip,
+    press_pair,
+    press_wall,
+    pull_pair,
+    shear_pair,
+    slide_pair,
+)
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import Microparameters, load_study
@@ -29,6 +37,11 @@ README = [
     ("mapping: sheared pair peak force, N", 4497.75),
     ("mapping: sheared pair stiffness k_s, N/m", 3.6e8),
     ("mapping: pressed pair k_n, N/m", 4.5e8),
+    ("mapping: disc pressed by a rigid wall, 2 E_c t, N/m", 9.0e8),
+    ("mapping: bent pair peak torque T_bc, N m", 1.0),
+    ("mapping: bent pair stiffness k_b, N m/rad", 120.0),
+    ("mapping: sheared contact stiffness k_s, N/m", 4.5e8),
+    ("mapping: sliding contact force ratio mu", 1.0),
     ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
     ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
     ("C35 seed 1 at Table 2 (jaws): peak load, kN", 415.6),
@@ -47,7 +60,10 @@ def measure() -> list[float]:
         pull = pull_pair(tmp / "pull", micro)
         shear = shear_pair(tmp / "shear", micro)
         out += [pull[0].measured, pull[1].measured, shear[0].measured, shear[1].measured,
-                press_pair(tmp / "press", micro)[0].measured]
+                press_pair(tmp / "press", micro)[0].measured,
+                press_wall(tmp / "wall", micro)[0].measured]
+        out += [c.measured for c in bend_pair(tmp / "bend", micro)]
+        out += [c.measured for c in slide_pair(tmp / "slide", micro)[1:]]
         narrow = lattice_strip(tmp / "w10", micro, columns=10)[0].measured
         wide, poisson = lattice_strip(tmp / "w20", micro, columns=20)
         out += [(20 * wide.measured - 10 * narrow) / 10, poisson.measured]

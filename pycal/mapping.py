@@ -6,7 +6,11 @@ value of DESIGN.md's mapping:
 - pull:  a bonded pair pulled apart breaks at F_rc = sigma_c A (A = 2 Rb t), slope k_r = E_c A / L;
 - shear: a bonded pair sheared (disc 2 on a circle round disc 1, no stretch, no rotation)
          breaks at F_sc = tau_c A;
+- bend:  a bonded pair bent (each disc turned about its centre, in opposite senses) breaks at
+         T_bc = sigma_c I / Rb (I = (2 Rb)^3 t / 12), slope k_b = E_c I / L;
 - press: an unbonded pair pressed together has k_n = E_c t;
+- slide: an unbonded pair pressed, then sheared at constant overlap, has a tangential slope
+         k_s = k_n / kn_ks until it slides at Ft = mu Fn;
 - wall:  a disc pressed by a rigid flat wall (the jaws' contact law) has k = 2 E_c t;
 - strip: a bonded triangular-lattice strip with the bond shear stiffness off has
          E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
@@ -21,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .render import BONDS_NAME, data_tables, write_deck
+from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, write_deck
 from .run import execute
 from .specimen import Packing, bond_types
 from .study import Microparameters, Numerics
@@ -52,7 +56,7 @@ def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
            "box_lo_m": -0.2, "box_hi_m": 0.2, "box_z_m": float(packing.r_m.max()),
            "density_kg_m3": 2400.0, **micro.as_dict(), **asdict(numerics), **extra}
     ctx.update(data_tables(packing, type_of))     # every check has at least one bond
-    write_deck(folder, "in.mapping.j2", ctx)
+    write_deck(folder, MAPPING_TEMPLATE, ctx)
     outcome, message = execute(folder, 600.0, deck="in.mapping")
     if outcome != "done":
         raise RuntimeError(f"mapping check {scenario} failed: {message}")
@@ -121,6 +125,58 @@ def shear_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> li
     slope = np.polyfit(arc[sel], force[sel], 1)[0]
     return [Check("shear: peak bond force = F_sc", peak, f_sc, "N"),
             Check("shear: stiffness = k_s = k_r / kn_ks", float(slope), k_s, "N/m")]
+
+
+def bend_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> list[Check]:
+    """A bonded pair bent: each disc turned about its own centre in opposite senses."""
+    packing = _pair(r1, r2, 0.0, True)
+    rb = min(r1, r2)
+    inertia = (2 * rb) ** 3 * THICKNESS_M / 12
+    length = r1 + r2
+    t_bc = micro.sigma_c * 1e6 * inertia / rb
+    k_b = micro.E_c * 1e9 * inertia / length
+    dt = _dt(micro, packing)
+    omega = 0.5 * (t_bc / k_b) / (2000 * dt)      # relative rotation 2 omega t: ~2000 steps
+    probe = _run(folder, "bend", packing, micro, NUMERICS, timestep_s=dt,
+                 period_s=2 * math.pi / omega, length_m=length, steps=3000)
+    # the rotation of each disc from its quaternion (w, k) = (cos(a/2), sin(a/2)) about z
+    turned = 2 * np.arctan2(probe[:, 7], probe[:, 6]) - 2 * np.arctan2(probe[:, 9], probe[:, 8])
+    torque = -probe[:, 5]                           # the bond resists disc 1's turn
+    intact = probe[:, 4] > 0
+    sel = intact & (torque > 0.1 * t_bc) & (torque < 0.9 * t_bc)
+    slope = np.polyfit(turned[sel], torque[sel], 1)[0]
+    peak = float(torque[intact].max()) if probe[-1, 4] == 0 else math.nan   # it must break
+    return [Check("bend: peak bond torque = T_bc", peak, t_bc, "N m"),
+            Check("bend: bending stiffness = k_b = E_c I / L", float(slope), k_b, "N m/rad")]
+
+
+def slide_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3,
+               overlap=1e-5) -> list[Check]:
+    """An unbonded pair pressed to `overlap`, then sheared at that overlap (disc 2 on a circle
+    round disc 1, rotations frozen) until it slides: slope k_s = k_n / kn_ks, then Ft = mu Fn."""
+    packing = _pair(r1, r2, -overlap, False)
+    length = r1 + r2 - overlap
+    k_n = micro.E_c * 1e9 * THICKNESS_M
+    k_s = k_n / micro.kn_ks
+    slip = micro.mu * k_n * overlap / k_s            # tangential displacement at sliding
+    dt = _dt(micro, packing)
+    omega = (slip / length) / (2000 * dt)            # ~2000 steps to slide, then 1000 sliding
+    probe = _run(folder, "slide", packing, micro, NUMERICS, timestep_s=dt, omega_rad_s=omega,
+                 length_m=length, steps=3000)
+    angle = omega * probe[:, 0]
+    normal = np.c_[np.cos(angle), np.sin(angle)]     # from disc 1 to disc 2
+    force = probe[:, 2:4]                            # the contact pushes disc 1 away from 2
+    f_n = -np.einsum("ij,ij->i", force, normal)
+    f_t = np.abs(force[:, 0] * -normal[:, 1] + force[:, 1] * normal[:, 0])
+    arc = length * angle
+    sel = (f_t > 0.1 * micro.mu * f_n) & (f_t < 0.9 * micro.mu * f_n)
+    slope = np.polyfit(arc[sel], f_t[sel], 1)[0]
+    sliding = arc > 1.1 * slip
+    return [Check("slide: normal force = k_n overlap", float(f_n.mean()), k_n * overlap, "N"),
+            Check("slide: contact shear stiffness = k_s = k_n / kn_ks", float(slope), k_s,
+                  "N/m"),
+            Check("slide: sliding force / normal force = mu",
+                  float(np.median(f_t[sliding] / f_n[sliding])), micro.mu, "-")]
 
 
 def press_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3) -> list[Check]:

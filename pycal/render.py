@@ -86,10 +86,17 @@ def environment(folder: Path | None = None) -> SandboxedEnvironment:
     return env
 
 
+# the few-particle mapping checks' own deck: no Brazilian run renders it, so a new check does
+# not make stored runs stale
+MAPPING_TEMPLATE = "in.mapping.j2"
+
+
 def template_hash(folder: Path | None = None) -> str:
+    """Hash of the templates a Brazilian deck is rendered from (part of every run key)."""
     h = hashlib.sha256()
     for path in sorted((folder or templates_dir()).glob("*.j2")):
-        h.update(path.name.encode() + b"\0" + path.read_bytes())
+        if path.name != MAPPING_TEMPLATE:
+            h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()[:16]
 
 

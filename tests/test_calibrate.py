@@ -17,7 +17,7 @@ from pycal.store import Store
 from pycal.study import load_study
 from pycal.sweep import design, run_points, table_rows
 
-from .conftest import SMALL, pycal
+from .conftest import C35, SMALL, pycal
 
 TRUTH = {"E_c": 6.0, "kn_ks": 1.2, "mu": 1.0, "sigma_c": 22.0, "tau_c": 40.0}
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
@@ -177,3 +177,29 @@ def test_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path):
         # separate stores, so both computed every run: deterministic runs agree exactly
         assert a["peak_load_kN"] == b["peak_load_kN"]
         assert a["peak_displacement_mm"] == b["peak_displacement_mm"]
+
+
+def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
+    """The jump's step for F ~ strength and d ~ strength / E_c, then the projection onto C35's
+    `tau_c - sigma_c >= 100`: the nearest point in relative change with sigma_c weighted 100,
+    worked out by hand with a Lagrange multiplier."""
+    from pycal.calibrate import JUMP_JACOBIAN, jump
+
+    study = load_study(C35)
+    x = {"E_c": 10.0, "kn_ks": 1.0, "mu": 1.24, "sigma_c": 60.0, "tau_c": 180.0}
+    result = {"peak_load_kN": 100.0, "peak_displacement_mm": 1.0}
+    target = {"peak_load_kN": 25.0, "peak_displacement_mm": 0.5}
+    new = jump(study, x, result, target, JUMP_JACOBIAN)
+    # strengths x 0.25 (load 4x too high); E_c x 0.5 (d ~ s / e: 0.5 = 0.25 / e)
+    sigma, tau = 15.0, 45.0
+    deficit = 100.0 - (tau - sigma)
+    # minimise (dtau / tau)^2 + 100 (dsigma / sigma)^2 with dtau - dsigma = deficit
+    half_lambda = deficit / (tau ** 2 + sigma ** 2 / 100)
+    expected = {"E_c": 5.0, "kn_ks": 1.0, "mu": study.fixed.get("mu", 1.24),
+                "sigma_c": sigma - sigma ** 2 / 100 * half_lambda,
+                "tau_c": tau + tau ** 2 * half_lambda}
+    # SLSQP lands within 1e-8 of it (measured 7e-9); 1e-6 relative leaves room for that and is
+    # far below a wrong weighting (sigma_c weighted 1, like tau_c, would end at 8.0 MPa)
+    for name, value in expected.items():
+        assert abs(new[name] - value) <= 1e-6 * abs(value), (name, new[name], value)
+    assert new["tau_c"] - new["sigma_c"] >= 100.0 - 1e-6

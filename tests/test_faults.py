@@ -199,6 +199,10 @@ def test_run_key_changes_with_every_field_family(small_study, tmp_path, monkeypa
                                                + "# a changed template\n")
     monkeypatch.setenv("PYCAL_TEMPLATES", str(templates))
     keys["template"] = run_key(small_study)
+    # the mapping checks' deck is not part of a Brazilian run: changing it keeps the key
+    shutil.copy(SHIPPED_TEMPLATES / "in.brazilian.j2", templates / "in.brazilian.j2")
+    (templates / "in.mapping.j2").write_text("# a changed mapping check\n")
+    assert run_key(small_study) == base
     monkeypatch.delenv("PYCAL_TEMPLATES")
     monkeypatch.setattr(run_module, "lammps_info", lambda: {"version": 20990101,
                                                             "package": "other"})

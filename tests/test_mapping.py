@@ -5,15 +5,24 @@ from __future__ import annotations
 
 import pytest
 
-from pycal.mapping import lattice_strip, press_pair, press_wall, pull_pair, shear_pair
+from pycal.mapping import (
+    bend_pair,
+    lattice_strip,
+    press_pair,
+    press_wall,
+    pull_pair,
+    shear_pair,
+    slide_pair,
+)
 from pycal.study import Microparameters
 
 MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0)
-# Springs are linear: a fitted stiffness comes out exact to round-off (measured 1e-11 to
+# Springs are linear: a fitted stiffness comes out exact to round-off (measured 1e-10 to
 # 1e-13), so 1e-6 catches any factor in the mapping while leaving room for the fit.
 STIFFNESS = 1e-6
-# A pair is loaded in 2000 equal steps to its breaking force, so the last intact sample is one
-# step, 0.05 %, below it (measured 0.0500 %): 0.06 % allows that step and round-off only.
+# A pair is loaded in 2000 equal steps to its breaking force (or torque), so the last intact
+# sample is at most one step, 0.05 %, below it (measured 0.0500 % pulled or sheared, 5e-12
+# bent, where step 2000 lands on T_bc): 0.06 % allows that step and round-off only.
 BREAK = 0.0006
 
 
@@ -34,6 +43,26 @@ def test_bonded_pair_sheared_breaks_at_f_sc_with_stiffness_k_s(tmp_path, kn_ks):
     assert checks["peak bond force"].error <= BREAK, checks["peak bond force"]
     # k_s = k_r / kn_ks: a kn_ks that did not reach the bond is off by 150 % at 2.5
     assert checks["stiffness"].error <= STIFFNESS, checks["stiffness"]
+
+
+def test_bonded_pair_bent_breaks_at_t_bc_with_stiffness_k_b(tmp_path):
+    # discs of 1 and 1.5 mm: I = (2 Rb)^3 t / 12 with Rb = 1 mm, so using the larger radius
+    # would be 3.4x off in k_b and 2.25x in T_bc
+    checks = _by_name(bend_pair(tmp_path, MICRO))
+    assert checks["peak bond torque"].error <= BREAK, checks["peak bond torque"]
+    assert checks["bending stiffness"].error <= STIFFNESS, checks["bending stiffness"]
+
+
+@pytest.mark.parametrize(("kn_ks", "mu"), [(1.0, 1.0), (2.5, 0.5)])
+def test_unbonded_contact_sheared_has_k_s_then_slides_at_mu(tmp_path, kn_ks, mu):
+    micro = Microparameters(E_c=9.0, kn_ks=kn_ks, mu=mu, sigma_c=30.0, tau_c=45.0)
+    checks = _by_name(slide_pair(tmp_path, micro))
+    assert checks["normal force"].error <= STIFFNESS, checks["normal force"]
+    stiffness, sliding = checks["contact shear stiffness"], checks["sliding force / normal force"]
+    assert stiffness.error <= STIFFNESS, stiffness
+    # Coulomb's cap is applied exactly (measured 1e-14): 1e-6 catches a friction that is
+    # missing, scaled, or capped on anything but the normal force
+    assert sliding.error <= STIFFNESS, sliding
 
 
 def test_unequal_discs_use_the_smaller_radius(tmp_path):
@@ -72,8 +101,9 @@ def test_breaking_force_scales_with_sigma_c(tmp_path, sigma_c):
 
 
 def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
-    """A pulled pair's bond breaks in tension and a sheared pair's in shear: the classification
-    the crack maps use, on the same snapshots the Brazilian deck writes."""
+    """A pulled pair's bond breaks in tension, a sheared pair's in shear and a bent pair's in
+    tension (bending is the PFC normal-stress term): the classification the crack maps use, on
+    the same snapshots the Brazilian deck writes."""
     from pycal.mapping import THICKNESS_M, _dt, _pair
     from pycal.run import classify_breaks
     from pycal.study import load_study
@@ -81,7 +111,8 @@ def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
     from .conftest import SMALL
 
     study = load_study(SMALL).with_microparameters(**MICRO.as_dict())
-    for scenario, check, mode in (("pull", pull_pair, 0), ("shear", shear_pair, 1)):
+    for scenario, check, mode in (("pull", pull_pair, 0), ("shear", shear_pair, 1),
+                                  ("bend", bend_pair, 0)):
         folder = tmp_path / scenario
         check(folder, MICRO)
         packing = _pair(1.0e-3, 1.5e-3, 0.0, True)
