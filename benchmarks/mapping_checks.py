@@ -9,15 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pycal.mapping import (
-    bend_pair,
-    lattice_strip,
-    press_pair,
-    press_wall,
-    pull_pair,
-    shear_pair,
-    slide_pair,
-)
+from pycal.mapping import ALL_CHECKS
 from pycal.study import Microparameters
 
 
@@ -26,8 +18,7 @@ def main() -> None:
     print("| check | measured | analytic | unit | error % | wall (s) |")
     print("|---|---:|---:|---|---:|---:|")
     with tempfile.TemporaryDirectory() as tmp:
-        for check in (pull_pair, shear_pair, bend_pair, press_pair, slide_pair, press_wall,
-                      lattice_strip):
+        for check in ALL_CHECKS:
             start = time.perf_counter()
             results = check(Path(tmp) / check.__name__, micro)
             wall = time.perf_counter() - start

@@ -14,15 +14,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from pycal.mapping import (
-    bend_pair,
-    lattice_strip,
-    press_pair,
-    press_wall,
-    pull_pair,
-    shear_pair,
-    slide_pair,
-)
+from pycal import mapping
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import Microparameters, load_study
@@ -57,15 +49,15 @@ def measure() -> list[float]:
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        pull = pull_pair(tmp / "pull", micro)
-        shear = shear_pair(tmp / "shear", micro)
+        pull = mapping.pull_pair(tmp / "pull", micro)
+        shear = mapping.shear_pair(tmp / "shear", micro)
         out += [pull[0].measured, pull[1].measured, shear[0].measured, shear[1].measured,
-                press_pair(tmp / "press", micro)[0].measured,
-                press_wall(tmp / "wall", micro)[0].measured]
-        out += [c.measured for c in bend_pair(tmp / "bend", micro)]
-        out += [c.measured for c in slide_pair(tmp / "slide", micro)[1:]]
-        narrow = lattice_strip(tmp / "w10", micro, columns=10)[0].measured
-        wide, poisson = lattice_strip(tmp / "w20", micro, columns=20)
+                mapping.press_pair(tmp / "press", micro)[0].measured,
+                mapping.press_wall(tmp / "wall", micro)[0].measured]
+        out += [c.measured for c in mapping.bend_pair(tmp / "bend", micro)]
+        out += [c.measured for c in mapping.slide_pair(tmp / "slide", micro)[1:]]
+        narrow = mapping.lattice_strip(tmp / "w10", micro, columns=10)[0].measured
+        wide, poisson = mapping.lattice_strip(tmp / "w20", micro, columns=20)
         out += [(20 * wide.measured - 10 * narrow) / 10, poisson.measured]
     store = Store()
     c35 = load_study(ROOT / "decks" / "c35" / "study.yaml")

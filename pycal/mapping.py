@@ -240,3 +240,7 @@ def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,
     return [Check("strip: Young's modulus = 2 E_c / sqrt(3)", stress / eps_y / 1e9,
                   2 * e_c / math.sqrt(3) / 1e9, "GPa"),
             Check("strip: Poisson's ratio = 1/3", -eps_x / eps_y, 1 / 3, "-")]
+
+
+# every check, in the README table's order (benchmarks/mapping_checks.py prints them all)
+ALL_CHECKS = (pull_pair, shear_pair, bend_pair, press_pair, slide_pair, press_wall, lattice_strip)

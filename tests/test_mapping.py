@@ -5,15 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from pycal.mapping import (
-    bend_pair,
-    lattice_strip,
-    press_pair,
-    press_wall,
-    pull_pair,
-    shear_pair,
-    slide_pair,
-)
+from pycal import mapping
 from pycal.study import Microparameters
 
 MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0)
@@ -31,7 +23,7 @@ def _by_name(checks):
 
 
 def test_bonded_pair_pulled_apart_breaks_at_f_rc_with_stiffness_k_r(tmp_path):
-    checks = _by_name(pull_pair(tmp_path, MICRO))
+    checks = _by_name(mapping.pull_pair(tmp_path, MICRO))
     assert checks["peak bond force"].error <= BREAK, checks["peak bond force"]
     assert checks["stiffness"].error <= STIFFNESS, checks["stiffness"]
 
@@ -39,7 +31,7 @@ def test_bonded_pair_pulled_apart_breaks_at_f_rc_with_stiffness_k_r(tmp_path):
 @pytest.mark.parametrize("kn_ks", [1.0, 2.5])
 def test_bonded_pair_sheared_breaks_at_f_sc_with_stiffness_k_s(tmp_path, kn_ks):
     micro = Microparameters(E_c=9.0, kn_ks=kn_ks, mu=1.0, sigma_c=30.0, tau_c=45.0)
-    checks = _by_name(shear_pair(tmp_path, micro))
+    checks = _by_name(mapping.shear_pair(tmp_path, micro))
     assert checks["peak bond force"].error <= BREAK, checks["peak bond force"]
     # k_s = k_r / kn_ks: a kn_ks that did not reach the bond is off by 150 % at 2.5
     assert checks["stiffness"].error <= STIFFNESS, checks["stiffness"]
@@ -48,7 +40,7 @@ def test_bonded_pair_sheared_breaks_at_f_sc_with_stiffness_k_s(tmp_path, kn_ks):
 def test_bonded_pair_bent_breaks_at_t_bc_with_stiffness_k_b(tmp_path):
     # discs of 1 and 1.5 mm: I = (2 Rb)^3 t / 12 with Rb = 1 mm, so using the larger radius
     # would be 3.4x off in k_b and 2.25x in T_bc
-    checks = _by_name(bend_pair(tmp_path, MICRO))
+    checks = _by_name(mapping.bend_pair(tmp_path, MICRO))
     assert checks["peak bond torque"].error <= BREAK, checks["peak bond torque"]
     assert checks["bending stiffness"].error <= STIFFNESS, checks["bending stiffness"]
 
@@ -56,7 +48,7 @@ def test_bonded_pair_bent_breaks_at_t_bc_with_stiffness_k_b(tmp_path):
 @pytest.mark.parametrize(("kn_ks", "mu"), [(1.0, 1.0), (2.5, 0.5)])
 def test_unbonded_contact_sheared_has_k_s_then_slides_at_mu(tmp_path, kn_ks, mu):
     micro = Microparameters(E_c=9.0, kn_ks=kn_ks, mu=mu, sigma_c=30.0, tau_c=45.0)
-    checks = _by_name(slide_pair(tmp_path, micro))
+    checks = _by_name(mapping.slide_pair(tmp_path, micro))
     assert checks["normal force"].error <= STIFFNESS, checks["normal force"]
     stiffness, sliding = checks["contact shear stiffness"], checks["sliding force / normal force"]
     assert stiffness.error <= STIFFNESS, stiffness
@@ -67,18 +59,18 @@ def test_unbonded_contact_sheared_has_k_s_then_slides_at_mu(tmp_path, kn_ks, mu)
 
 def test_unequal_discs_use_the_smaller_radius(tmp_path):
     # A = 2 min(R1, R2) t: swapping the radii must not change the breaking force
-    checks = _by_name(pull_pair(tmp_path, MICRO, r1=1.5e-3, r2=1.0e-3))
+    checks = _by_name(mapping.pull_pair(tmp_path, MICRO, r1=1.5e-3, r2=1.0e-3))
     assert checks["peak bond force"].error <= BREAK
 
 
 def test_pressed_contact_has_k_n(tmp_path):
-    (check,) = press_pair(tmp_path, MICRO)
+    (check,) = mapping.press_pair(tmp_path, MICRO)
     assert check.error <= STIFFNESS, check
 
 
 def test_disc_pressed_by_a_rigid_wall_has_the_jaw_stiffness(tmp_path):
     # the jaws and platens use the contact law with k = 2 E_c t (a disc against a rigid body)
-    (check,) = press_wall(tmp_path, MICRO)
+    (check,) = mapping.press_wall(tmp_path, MICRO)
     assert check.error <= STIFFNESS, check
 
 
@@ -87,8 +79,8 @@ def test_triangular_lattice_modulus_extrapolated_to_infinite_width(tmp_path):
     20): E(w) = E_inf (1 - c / w), so two widths give E_inf = (20 E_20 - 10 E_10) / 10, which
     must be 2 E_c / sqrt(3) (measured 0.53 % high; 1 % bounds it, while a 1 % error in k_r
     would show as 1 % more). Poisson's ratio 1/3 at 20 columns: measured 1.2 % off, 1.5 %."""
-    narrow, _ = lattice_strip(tmp_path / "w10", MICRO, columns=10)
-    wide, poisson = lattice_strip(tmp_path / "w20", MICRO, columns=20)
+    narrow, _ = mapping.lattice_strip(tmp_path / "w10", MICRO, columns=10)
+    wide, poisson = mapping.lattice_strip(tmp_path / "w20", MICRO, columns=20)
     infinite = (20 * wide.measured - 10 * narrow.measured) / 10
     assert abs(infinite / wide.expected - 1) <= 0.01, (narrow.measured, wide.measured)
     assert poisson.error <= 0.015, poisson.measured
@@ -97,25 +89,23 @@ def test_triangular_lattice_modulus_extrapolated_to_infinite_width(tmp_path):
 @pytest.mark.parametrize("sigma_c", [10.0, 90.0])
 def test_breaking_force_scales_with_sigma_c(tmp_path, sigma_c):
     micro = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=sigma_c, tau_c=45.0)
-    assert _by_name(pull_pair(tmp_path, micro))["peak bond force"].error <= BREAK
+    assert _by_name(mapping.pull_pair(tmp_path, micro))["peak bond force"].error <= BREAK
 
 
 def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
     """A pulled pair's bond breaks in tension, a sheared pair's in shear and a bent pair's in
     tension (bending is the PFC normal-stress term): the classification the crack maps use, on
     the same snapshots the Brazilian deck writes."""
-    from pycal.mapping import THICKNESS_M, _dt, _pair
     from pycal.run import classify_breaks
     from pycal.study import load_study
 
     from .conftest import SMALL
 
     study = load_study(SMALL).with_microparameters(**MICRO.as_dict())
-    for scenario, check, mode in (("pull", pull_pair, 0), ("shear", shear_pair, 1),
-                                  ("bend", bend_pair, 0)):
+    for scenario, mode in (("pull", 0), ("shear", 1), ("bend", 0)):
         folder = tmp_path / scenario
-        check(folder, MICRO)
-        packing = _pair(1.0e-3, 1.5e-3, 0.0, True)
-        assert packing.thickness_m == THICKNESS_M
-        cracks = classify_breaks(folder, study, packing, _dt(MICRO, packing), 1.0)
+        getattr(mapping, f"{scenario}_pair")(folder, MICRO)
+        packing = mapping._pair(1.0e-3, 1.5e-3, 0.0, True)
+        assert packing.thickness_m == mapping.THICKNESS_M
+        cracks = classify_breaks(folder, study, packing, mapping._dt(MICRO, packing), 1.0)
         assert len(cracks) == 1 and cracks[0, 3] == mode, (scenario, cracks)
