@@ -9,8 +9,8 @@ value of DESIGN.md's mapping:
 - bend:  a bonded pair bent (each disc turned about its centre, in opposite senses) breaks at
          T_bc = sigma_c I / Rb (I = (2 Rb)^3 t / 12), slope k_b = E_c I / L;
 - press: an unbonded pair pressed together has k_n = E_c t;
-- slide: an unbonded pair pressed, then sheared at constant overlap, has a tangential slope
-         k_s = k_n / kn_ks until it slides at Ft = mu Fn;
+- slide: an unbonded pair set at an overlap, then sheared at that overlap, has a tangential
+         slope k_s = k_n / kn_ks until it slides at Ft = mu Fn;
 - wall:  a disc pressed by a rigid flat wall (the jaws' contact law) has k = 2 E_c t;
 - strip: a bonded triangular-lattice strip with the bond shear stiffness off has
          E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
@@ -152,8 +152,9 @@ def bend_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> lis
 
 def slide_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3,
                overlap=1e-5) -> list[Check]:
-    """An unbonded pair pressed to `overlap`, then sheared at that overlap (disc 2 on a circle
-    round disc 1, rotations frozen) until it slides: slope k_s = k_n / kn_ks, then Ft = mu Fn."""
+    """An unbonded pair placed at `overlap` (Fn = k_n overlap from the first step), then sheared
+    at that overlap (disc 2 on a circle round disc 1, rotations frozen) until it slides: slope
+    k_s = k_n / kn_ks, then Ft = mu Fn."""
     packing = _pair(r1, r2, -overlap, False)
     length = r1 + r2 - overlap
     k_n = micro.E_c * 1e9 * THICKNESS_M
