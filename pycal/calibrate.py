@@ -54,6 +54,11 @@ class Step:
     def response(self) -> np.ndarray:
         return np.array([self.result[r] for r in RESPONSES])
 
+    def error_percent(self) -> dict:
+        """The errors against the target under the names of the JSON and the report."""
+        return {"load": self.errors["peak_load_kN"],
+                "displacement": self.errors["peak_displacement_mm"]}
+
 
 def _errors(result: dict, target: dict) -> dict:
     if result.get("status") != "ok" or result.get("peak_load_kN") is None:
@@ -249,7 +254,7 @@ class Calibration:
         # 3. iterate: secant corrections, or a finer sweep when they fail
         free = study.free()
         scale = np.array([centre_steps[p] for p in free])
-        jac = _jacobian(model, free)
+        jac = model.jacobian(free)
         anchor = current if current.result["status"] == "ok" else verified
         done, radius = 0, TRUST_RADIUS
         model_used, fit_used = model, fit
@@ -288,7 +293,7 @@ class Calibration:
                 break
             model = LinearModel(fit.intercepts, fit.coefficients)
             model_used, fit_used = model, fit
-            jac = _jacobian(model, free)
+            jac = model.jacobian(free)
             est = self._solve(model, centre, centre_steps, centre)
             trial = self._run("resweep", est.x)
             anchor = best
@@ -310,8 +315,7 @@ class Calibration:
             "with_stiffness": self._with_stiffness(model_used, best),
             "estimate": best.x,
             "verified": _public(best.result),
-            "error_percent": {"load": best.errors["peak_load_kN"],
-                              "displacement": best.errors["peak_displacement_mm"]},
+            "error_percent": best.error_percent(),
             "iterations": done, "runs": self.runs,
             "wall_s": round(time.perf_counter() - start, 2),
             "converged": self.matches(best),
@@ -349,8 +353,7 @@ class Calibration:
                **{k: r.get(k) for k in ("peak_load_kN", "peak_displacement_mm",
                                         "peak_load_se_kN", "peak_displacement_se_mm",
                                         "valid_fraction")},
-               "error_percent": {"load": held.errors["peak_load_kN"],
-                                 "displacement": held.errors["peak_displacement_mm"]}}
+               "error_percent": held.error_percent()}
         # consistent: the target within two combined standard errors (held-out mean's and the
         # target's own); a one-packing hold-out has no measured scatter, so it cannot be
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
@@ -372,11 +375,6 @@ PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_k
 def _public(result: dict) -> dict:
     """The keys of `pycal run --json` on an ensemble."""
     return {k: result.get(k) for k in PUBLIC_KEYS}
-
-
-def _jacobian(model: LinearModel, free: list[str]) -> np.ndarray:
-    """The model's coefficients over the free parameters: rows load, displacement."""
-    return np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
 
 
 def _secant_model(jac: np.ndarray, through: Step, free: list[str]) -> LinearModel:

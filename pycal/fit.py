@@ -131,6 +131,11 @@ def _close(a: float, b: float) -> bool:
     return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
 
 
+def _line_rows(rows: list[dict], x0: dict, p: str) -> list[dict]:
+    """The rows of parameter p's line: every other parameter at X0."""
+    return [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+
+
 def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: float = 0.7,
               source: str = "results") -> Fit:
     """Fit each parameter's line over the rows where the others sit at X0."""
@@ -141,8 +146,7 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
     points = {}
     centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
     for p in parameters:
-        sel = [row for row in rows
-               if all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+        sel = _line_rows(rows, x0, p)
         xs = np.array([row[p] for row in sel])
         if len(np.unique(xs)) < 2:
             raise StudyError(source, p, f"fewer than two values of {p} with the other "
@@ -178,8 +182,8 @@ def stiffness_slopes(rows: list[dict], x0: dict, parameters: list[str],
     one-at-a-time rows, with the R^2 rule: the row a lab curve's stiffness would add."""
     out = {}
     for p in parameters:
-        sel = [row for row in rows if row.get("initial_slope_kN_per_mm") is not None
-               and all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+        sel = [row for row in _line_rows(rows, x0, p)
+               if row.get("initial_slope_kN_per_mm") is not None]
         xs = np.array([row[p] for row in sel])
         if len(np.unique(xs)) < 2:
             out[p] = 0.0
@@ -220,9 +224,8 @@ def plot_fit(fit: Fit, parameters: list[str], path: Path, members: list | None =
         for i, resp in enumerate(RESPONSES):
             ax = axes[i][j]
             ys, se = fit.points[p][1 + i], fit.points[p][3 + i]
-            for m in members or []:
-                if m.get("status") == "ok" and all(
-                        _close(m[q], fit.x0[q]) for q in PARAMETERS if q != p):
+            for m in _line_rows(members or [], fit.x0, p):
+                if m.get("status") == "ok":
                     ax.plot(m[p], m[resp], ".", color="0.6", ms=4)
             ax.errorbar(xs, ys, yerr=se if np.any(se > 0) else None, fmt="o", color="C0",
                         capsize=3)

@@ -34,6 +34,10 @@ class LinearModel:
         return {r: self.intercepts[r] + sum(c * x[p] for p, c in self.coefficients[r].items())
                 for r in RESPONSES}
 
+    def jacobian(self, free: list[str]) -> np.ndarray:
+        """The coefficients over the free parameters: rows load, displacement."""
+        return np.array([[self.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+
 
 @dataclass(frozen=True)
 class Estimate:
@@ -80,7 +84,7 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
     # in scaled variables z = (x - x0) / dx: z in [zlo, zhi]
     zlo, zhi = (lo - centre) / scale, (hi - centre) / scale
     weights = np.array([1 / target[r] if objective == "relative" else 1.0 for r in RESPONSES])
-    a = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+    a = model.jacobian(free)
     # the free parameters sit at the centre in `base`, so the prediction there is the offset:
     # residual(z) = W (prediction(base) + A dx z - target) = M z + v
     offset = np.array([model.predict(base)[r] for r in RESPONSES])
@@ -175,7 +179,7 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S."""
     w = np.array([1.0 / abs(target[r]) for r in RESPONSES])
     s = np.array([abs(steps[p]) for p in free])
-    jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+    jac = model.jacobian(free)
     u, sv, vt, pinned, identified, combinations = _pinned(jac, w, s, free)
     var_y = np.array([response_se[r] ** 2 for r in RESPONSES], dtype=float)
     if slope_se and x0:
@@ -210,8 +214,7 @@ def with_stiffness(model: LinearModel, stiffness_slopes: dict, free: list[str], 
     stiffness slopes per parameter, fitted like the others)."""
     w = np.array([1.0 / abs(target[r]) for r in RESPONSES] + [1.0 / abs(stiffness_target)])
     s = np.array([abs(steps[p]) for p in free])
-    jac = np.array([[model.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES]
-                   + [[stiffness_slopes.get(p, 0.0) for p in free]])
+    jac = np.vstack([model.jacobian(free), [stiffness_slopes.get(p, 0.0) for p in free]])
     _, sv, _, _, identified, combinations = _pinned(jac, w, s, free)
     return {"singular_values": [float(v) for v in sv], "identified": identified,
             "pinned_combinations": combinations}
