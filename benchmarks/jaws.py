@@ -1,7 +1,8 @@
-"""Loading configurations on C35: packing seeds 1-12 for flat platens and jaws of radius
-1.25, 1.5 and 2 R, at one point of microparameters (default: the shipped calibration's
-estimate). Prints a per-seed table (first bond failure, first 5 % drop, maximum, validity,
-where cracking started, wall time) and a summary per configuration.
+"""Rigid loading configurations on C35 (no packing strips; benchmarks/strips.py has those):
+packing seeds 1-12 for flat platens and jaws of radius 1.25, 1.5 and 2 R, at one point of
+microparameters (default: the rigid-jaw calibration's estimate pycal shipped before strips).
+Prints a per-seed table (first bond failure, first 5 % drop, maximum, validity, where cracking
+started, wall time) and a summary per configuration.
 
     python benchmarks/jaws.py [E_c kn_ks mu sigma_c tau_c]
 """
@@ -33,7 +34,7 @@ def main(argv: list[str]) -> int:
     base = replace(base, specimen=replace(base.specimen, ensemble=1))
     jobs = [(c, seed, replace(base, specimen=replace(base.specimen, seed=seed),
                               loading=replace(base.loading, platens=c[0],
-                                              jaw_radius_ratio=c[1])))
+                                              jaw_radius_ratio=c[1], strip=None)))
             for c in CONFIGS for seed in SEEDS]
     results = run_studies([j[2] for j in jobs], Store(), workers=2, progress=False)
     print(f"point: {point}\n")

@@ -21,7 +21,8 @@ from pycal.study import Microparameters, load_study
 from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
-C35_POINT = {"E_c": 4.206, "kn_ks": 1.008, "mu": 1.24, "sigma_c": 11.63, "tau_c": 112.7}
+# the shipped decks/c35 calibration's estimate (ISRM jaws with ASTM strips)
+C35_POINT = {"E_c": 2.586, "kn_ks": 0.9936, "mu": 1.24, "sigma_c": 9.889, "tau_c": 111.5}
 # (what, README value); the order is the order of `measure`
 README = [
     ("mapping: pulled pair peak force, N", 2998.5),
@@ -30,17 +31,21 @@ README = [
     ("mapping: sheared pair stiffness k_s, N/m", 3.6e8),
     ("mapping: pressed pair k_n, N/m", 4.5e8),
     ("mapping: disc pressed by a rigid wall, 2 E_c t, N/m", 9.0e8),
+    ("mapping: 1 mm disc pressed into an ASTM strip, E_s t 2 r / h, N/m", 8.4375e6),
+    ("mapping: 1.5 mm disc pressed into an ASTM strip, N/m", 1.265625e7),
+    ("mapping: a row across the strip, E_s w t / h, N/m", 1.0546875e8),
     ("mapping: bent pair peak torque T_bc, N m", 1.0),
     ("mapping: bent pair stiffness k_b, N m/rad", 120.0),
     ("mapping: sheared contact stiffness k_s, N/m", 4.5e8),
     ("mapping: sliding contact force ratio mu", 1.0),
     ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
     ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
-    ("C35 seed 1 at Table 2 (jaws): peak load, kN", 415.6),
+    ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", None),
     ("small disc, seed 1, initial values: peak load, kN", 6.971),
     ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
-    ("C35 jaws at the calibration point, seeds 1-12: mean peak, kN", 25.81),
-    ("C35 jaws at the calibration point, seeds 1-12: CoV", 0.23),
+    ("C35 at the shipped estimate, seeds 1-16: mean peak, kN", 26.9),
+    ("C35 at the shipped estimate, seeds 1-16: CoV", 0.17),
+    ("C35 at the shipped estimate, seeds 1-16: valid fraction", 15 / 16),
 ]
 
 
@@ -54,6 +59,8 @@ def measure() -> list[float]:
         out += [pull[0].measured, pull[1].measured, shear[0].measured, shear[1].measured,
                 mapping.press_pair(tmp / "press", micro)[0].measured,
                 mapping.press_wall(tmp / "wall", micro)[0].measured]
+        strip = mapping.press_strip(tmp / "strip", micro)
+        out += [strip[0].measured, strip[1].measured, strip[3].measured]
         out += [c.measured for c in mapping.bend_pair(tmp / "bend", micro)]
         out += [c.measured for c in mapping.slide_pair(tmp / "slide", micro)[1:]]
         narrow = mapping.lattice_strip(tmp / "w10", micro, columns=10)[0].measured
@@ -69,11 +76,13 @@ def measure() -> list[float]:
                       for e in (90.0, 900.0))
     out.append(stiffer / stiff - 1)
     point = c35.with_microparameters(**C35_POINT)
-    peaks = [r["peak_load_kN"] for r in run_studies(
-        [replace(point, specimen=replace(point.specimen, seed=s)) for s in range(1, 13)],
-        store, workers=2, progress=False)]
+    runs = run_studies(
+        [replace(point, specimen=replace(point.specimen, seed=s)) for s in range(1, 17)],
+        store, workers=2, progress=False)
+    peaks = [r["peak_load_kN"] for r in runs]
     mean = statistics.mean(peaks)
-    out += [mean, statistics.stdev(peaks) / mean]
+    out += [mean, statistics.stdev(peaks) / mean,
+            sum(r["valid"] is True for r in runs) / len(runs)]
     return out
 
 

@@ -39,6 +39,9 @@ from .study import PARAMETERS, Study, StudyError
 from .sweep import check_design, design, member_rows, run_points, table_rows
 
 JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
+# an estimate is a calibration of valid tests when at least 3 of 4 packings there are valid
+# (one packing's verdict can flip under a 0.02 % change: the fraction is the figure)
+VALID_FRACTION_REQUIRED = 0.75
 JUMP_GOOD_ENOUGH = 0.05   # stop jumping once both errors are below 5 %
 TRUST_RADIUS = 1.0        # secant steps: at most one sweep step from the best point
 
@@ -327,6 +330,9 @@ class Calibration:
             **spread,
             "holdout": self._holdout(held),
             "valid": best.result.get("valid"),
+            "valid_fraction": best.result.get("valid_fraction"),
+            "validity_warning": validity_warning(best.result.get("valid_fraction"),
+                                                 len(best.result.get("seeds") or [1])),
             "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
@@ -361,6 +367,16 @@ class Calibration:
         return out
 
 
+def validity_warning(valid_fraction: float | None, packings: int) -> str | None:
+    """The warning for an estimate whose packings are too seldom valid tests (None if not)."""
+    if valid_fraction is None or valid_fraction >= VALID_FRACTION_REQUIRED:
+        return None
+    valid = round(valid_fraction * packings)
+    return (f"only {valid} of {packings} packing(s) at the estimate are valid tests (a "
+            f"calibration of valid tests needs {VALID_FRACTION_REQUIRED:.0%}): the splitting "
+            "load there is not the material's tensile strength; see the report")
+
+
 def _usable(rows: list[dict]) -> list[dict]:
     """Sweep rows a fit may use: ok, and quasi-static (a run that is not is no test)."""
     return [row for row in rows if row["status"] == "ok" and row.get("quasi_static") is not False]
@@ -369,7 +385,8 @@ def _usable(rows: list[dict]) -> list[dict]:
 PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_kN",
                "peak_displacement_se_mm", "peak_load_cov", "valid", "valid_fraction",
                "invalid_reason", "members", "seeds", "wall_s", "run_dir",
-               "splitting_strength_MPa")
+               "splitting_strength_MPa", "platen_displacement_mm", "specimen_displacement_mm",
+               "lateral_expansion_mm")
 
 
 def _public(result: dict) -> dict:

@@ -53,7 +53,9 @@ def cmd_run(args) -> int:
         if study.specimen.ensemble == 1:
             _print_result(study.name, result)
             print(f"run folder: {result['run_dir']}" + (f" (plot: {result['curve_png']})"
-                                                         if result.get("curve_png") else ""))
+                                                         if result.get("curve_png") else "")
+                  if result.get("run_dir") else
+                  f"run folder: none (a {result['status']} run is not stored; it runs again)")
         else:
             for m in result["members"]:
                 peak = m["peak_load_kN"]
@@ -69,11 +71,17 @@ def cmd_run(args) -> int:
                   f"{_num(result['peak_displacement_mm'])} +- "
                   f"{_num(result['peak_displacement_se_mm'])} mm; "
                   f"{result['valid_fraction']:.0%} valid; {result['wall_s']:.1f} s")
+            invalid = [m for m in result["members"] if m["valid"] is not True]
+            if invalid:
+                print(f"warning: {len(invalid)} of {result['ensemble']} packing(s) are not valid "
+                      f"tests (seeds {', '.join(str(m['seed']) for m in invalid)})")
             if result["reason"]:
                 print(result["reason"], file=sys.stderr)
     else:
         _print_json(result)
-    return 0 if result["status"] in ("ok", "no_peak") else 1
+    if result["status"] != "ok" and not args.json:
+        print(f"pycal: the run ended {result['status']}", file=sys.stderr)
+    return 0 if result["status"] == "ok" else 1
 
 
 def _num(v) -> str:
@@ -92,10 +100,13 @@ def cmd_render(args) -> int:
     if out.exists() and not out.is_dir():
         raise StudyError("-o", str(out), "exists and is not a folder")
     packing = load_packing(study.specimen, Store().root)
+    from .lammps_env import lmp_executable
+    from .render import BONDS_NAME, DATA_NAME, DECK_NAME
+
     render_deck(study, packing, out)
-    print(f"wrote {out / 'in.brazilian'} and {out / 'specimen.data'} "
+    print(f"wrote {out / DECK_NAME}, {out / DATA_NAME} and {out / BONDS_NAME} "
           f"({packing.particles} particles, {len(packing.bonds)} bonds); "
-          f"run with: cd {out} && lmp -in in.brazilian")
+          f"run with: cd {out} && {lmp_executable()} -in {DECK_NAME}")
     return 0
 
 
@@ -211,6 +222,8 @@ def cmd_calibrate(args) -> int:
     else:
         e, v, h = summary["error_percent"], summary["verified"], summary["holdout"]
         n = study.specimen.ensemble
+        if summary["validity_warning"]:
+            print(f"warning: {summary['validity_warning']}")
         print(f"{study.name}: estimate " + ", ".join(
             f"{p}={val:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if (iv := summary["interval"].get(
                 p)) else " (not identified)" if not summary["identified"].get(p, True) else "")
@@ -229,13 +242,23 @@ def cmd_calibrate(args) -> int:
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
               f"{h['error_percent']['displacement']:.1f} %; "
               f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
-        if summary.get("valid") is False:
-            members = v.get("members") or [v]
-            bad = [m for m in members if m.get("valid") is False]
-            print(f"warning: {len(bad)} of {len(members)} packing(s) at the estimate are not "
+        members, held = v.get("members") or [v], len(h.get("seeds") or [])
+        print(f"valid tests: {_count(v.get('valid_fraction'), len(members))} verified, "
+              f"{_count(h.get('valid_fraction'), held)} held out")
+        bad = [m for m in members if m.get("valid") is False]
+        if bad and not summary["validity_warning"]:
+            print(f"note: {len(bad)} of {len(members)} packing(s) at the estimate are not "
                   f"valid tests (first: {bad[0].get('invalid_reason')}); see the report")
         print(f"report: {report}")
+    if study.calibration.require_valid and summary["validity_warning"]:
+        print("pycal: calibration.require_valid is set and the estimate is not a calibration "
+              "of valid tests", file=sys.stderr)
+        return 1
     return 0 if summary["converged"] else 1
+
+
+def _count(fraction, n: int) -> str:
+    return "-" if fraction is None else f"{round(fraction * n)} of {n}"
 
 
 def cmd_bench(args) -> int:
@@ -250,14 +273,37 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _count_arg(minimum: int):
+    """An argparse type: a whole number of at least `minimum` (exit 2 otherwise)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad command-line input is one line on stderr and exit 2, like a bad study."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pycal", description=__doc__)
+    from . import __version__
+
+    parser = _Parser(prog="pycal", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"pycal {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run one Brazilian test at the study's microparameters")
     p.add_argument("study")
     _add_set(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=_count_arg(1), default=None,
                    help="parallel runs of an ensemble's packings (default: one per core)")
     p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.set_defaults(func=cmd_run)
@@ -271,19 +317,20 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "iterate, report")):
         p = sub.add_parser(name, help=text)
         p.add_argument("study")
-        p.add_argument("--workers", type=int, default=None,
+        p.add_argument("--workers", type=_count_arg(1), default=None,
                        help="local parallel runs (default: one per core)")
         p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
         if name == "calibrate":
-            p.add_argument("--iterations", type=int, default=None,
+            p.add_argument("--iterations", type=_count_arg(0), default=None,
                            help="iterations after the first estimate (default: study's)")
             p.add_argument("--json", action="store_true")
         p.set_defaults(func=func)
     p = sub.add_parser("bench", help="wall time against peak error for the numerical knobs")
     p.add_argument("study")
     _add_set(p)
-    p.add_argument("--quick", action="store_true", help="a reduced grid (the small disc)")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--quick", action="store_true",
+                   help="a reduced grid of knobs, on any study (the small disc: about a minute)")
+    p.add_argument("--workers", type=_count_arg(1), default=None)
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("fit", help="linear response coefficients from a sweep table")
     p.add_argument("study")

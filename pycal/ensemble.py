@@ -24,6 +24,7 @@ import numpy as np
 
 from .study import Study
 
+QUASI_STATIC_MAJORITY = 0.5     # an ensemble is quasi-static when more than half its members are
 # worst first: the status an ensemble takes from its members
 SEVERITY = ("failed", "timeout", "unstable", "collapsed", "no_peak", "ok")
 MEMBER_KEYS = ("seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
@@ -67,6 +68,9 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
     for key, se_key in (("peak_load_kN", "peak_load_se_kN"),
                         ("peak_displacement_mm", "peak_displacement_se_mm"),
                         ("splitting_strength_MPa", "splitting_strength_se_MPa"),
+                        ("platen_displacement_mm", "platen_displacement_se_mm"),
+                        ("specimen_displacement_mm", "specimen_displacement_se_mm"),
+                        ("lateral_expansion_mm", "lateral_expansion_se_mm"),
                         ("initial_slope_kN_per_mm", "initial_slope_se_kN_per_mm")):
         out[key], out[se_key] = mean_se(r.get(key) for r in ok)
     sd = out["peak_load_se_kN"] * math.sqrt(len(ok)) if len(ok) > 1 else None
@@ -76,7 +80,12 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
     out["invalid_reason"] = "; ".join(
         f"seed {s}: {r.get('invalid_reason')}" for s, r in zip(member_seeds, results, strict=True)
         if r.get("valid") is not True)
-    out["quasi_static"] = all(r.get("quasi_static") is not False for r in ok)
+    # the loading rate is the state point's: it is quasi-static when more than half of its
+    # packings are (one packing's pre-peak crush can ring past the kinetic limit on its own;
+    # such a member is still no valid test, see valid_fraction)
+    steady = [r.get("quasi_static") is not False for r in ok]
+    out["quasi_static_fraction"] = sum(steady) / len(steady) if steady else None
+    out["quasi_static"] = bool(steady) and sum(steady) > QUASI_STATIC_MAJORITY * len(steady)
     out["members"] = [{**{k: r.get(k) for k in MEMBER_KEYS if k != "seed"}, "seed": s}
                       for s, r in zip(member_seeds, results, strict=True)]
     out["runs"] = sum(0 if r.get("cached") else 1 for r in results)

@@ -39,11 +39,14 @@ class Fit:
     slope_se: dict = field(default_factory=dict)  # response -> parameter -> standard error
     at_x0_se: dict = field(default_factory=dict)  # response -> standard error at X0
     points: dict = field(default_factory=dict)   # parameter -> (x, F, d, se_F, se_d), for plots
+    valid_fraction: dict = field(default_factory=dict)  # parameter -> [(x, valid fraction)]
 
     def as_json(self) -> dict:
         return {"coefficients": self.coefficients, "r2": self.r2, "intercepts": self.intercepts,
                 "slopes_fitted": self.slopes, "slope_se": self.slope_se, "x0": self.x0,
-                "at_x0": self.at_x0, "at_x0_se": self.at_x0_se, "r2_threshold": self.threshold}
+                "at_x0": self.at_x0, "at_x0_se": self.at_x0_se, "r2_threshold": self.threshold,
+                "valid_fraction": {p: [list(v) for v in rows]
+                                   for p, rows in self.valid_fraction.items()}}
 
 
 def read_results_csv(path: Path) -> list[dict]:
@@ -82,6 +85,12 @@ def read_results_csv(path: Path) -> list[dict]:
                                      f"not a number: {row[c]!r}") from None
                 if not math.isfinite(parsed[c]):
                     raise StudyError(path, f"line {n}, column {c}", "must be finite")
+            if "valid_fraction" in header and "seed" not in header:   # pycal's sweep.csv
+                try:
+                    parsed["valid_fraction"] = _fraction(row["valid_fraction"])
+                except ValueError:
+                    raise StudyError(path, f"line {n}, column valid_fraction",
+                                     f"not a number: {row['valid_fraction']!r}") from None
             rows.append(parsed)
     if "seed" in header:
         rows = _ensemble_means(rows)
@@ -143,7 +152,7 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
     slopes = {r: {} for r in RESPONSES}
     slope_se = {r: {} for r in RESPONSES}
     r2 = {r: {} for r in RESPONSES}
-    points = {}
+    points, valid = {}, {}
     centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
     for p in parameters:
         sel = _line_rows(rows, x0, p)
@@ -155,6 +164,7 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
         ys = [np.array([row[r] for row in sel]) for r in RESPONSES]
         ses = [np.array([row.get(RESPONSE_SE[r], 0.0) or 0.0 for row in sel]) for r in RESPONSES]
         points[p] = (xs, *ys, *ses)
+        valid[p] = [(float(row[p]), _fraction(row.get("valid_fraction"))) for row in sel]
         for k, resp in enumerate(RESPONSES):
             slope, _, rr, se = _line(xs, ys[k], ses[k])
             slopes[resp][p], r2[resp][p], slope_se[resp][p] = slope, rr, se
@@ -173,7 +183,12 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
                   for resp in RESPONSES}
     return Fit(x0=dict(x0), coefficients=coefficients, slopes=slopes, r2=r2,
                intercepts=intercepts, at_x0=at_x0, threshold=threshold, slope_se=slope_se,
-               at_x0_se=at_x0_se, points=points)
+               at_x0_se=at_x0_se, points=points, valid_fraction=valid)
+
+
+def _fraction(value) -> float | None:
+    """A row's valid fraction (a CSV cell or a number; empty when the simulator gave none)."""
+    return None if value in (None, "") else float(value)
 
 
 def stiffness_slopes(rows: list[dict], x0: dict, parameters: list[str],
@@ -207,6 +222,12 @@ def fit_markdown(fit: Fit, parameters: list[str]) -> str:
                  f"b0 = {fit.intercepts['peak_displacement_mm']:.6g} | | |")
     lines.append("")
     lines.append(f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json).")
+    if any(f is not None for rows in fit.valid_fraction.values() for _, f in rows):
+        lines += ["", "Valid fraction of each state point's packings (the fit's rows):", "",
+                  "| parameter | values: valid fraction |", "|---|---|"]
+        lines += [f"| {p} | " + ", ".join(f"{x:.4g}: {'-' if f is None else format(f, '.0%')}"
+                                          for x, f in fit.valid_fraction.get(p, [])) + " |"
+                  for p in parameters]
     return "\n".join(lines) + "\n"
 
 

@@ -12,6 +12,8 @@ value of DESIGN.md's mapping:
 - slide: an unbonded pair set at an overlap, then sheared at that overlap, has a tangential
          slope k_s = k_n / kn_ks until it slides at Ft = mu Fn;
 - wall:  a disc pressed by a rigid flat wall (the jaws' contact law) has k = 2 E_c t;
+- bearing strip: discs pressed into a packing strip carry k = E_s t 2 r / h each, and a row
+         across the strip's width its load per travel E_s w t / h;
 - strip: a bonded triangular-lattice strip with the bond shear stiffness off has
          E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
 """
@@ -25,10 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, write_deck
+from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
 from .specimen import Packing, bond_types
-from .study import Microparameters, Numerics
+from .study import Microparameters, Numerics, Strip
 
 THICKNESS_M = 0.05
 
@@ -42,7 +44,8 @@ class Check:
 
     @property
     def error(self) -> float:
-        return abs(self.measured - self.expected) / abs(self.expected)
+        """Relative error; absolute where the expected value is 0."""
+        return abs(self.measured - self.expected) / (abs(self.expected) or 1.0)
 
 
 def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
@@ -209,6 +212,57 @@ def press_wall(folder: Path, micro: Microparameters, r=1.5e-3) -> list[Check]:
                   2 * micro.E_c * 1e9 * THICKNESS_M, "N/m")]
 
 
+STRIP = Strip(thickness_mm=3.2, width_mm=25.0, modulus_GPa=0.27)   # ASTM C496's, plywood
+
+
+def _press_strip(folder: Path, micro: Microparameters, radii, x_m, strip: Strip) -> tuple:
+    """Discs of `radii` at `x_m`, tops level at y = 0, under a flat bearing with `strip`
+    moving down onto them: (travel m, each radius bin's load N, the bins)."""
+    radii, x_m = np.asarray(radii, float), np.asarray(x_m, float)
+    far = np.array([[0.0, -0.1], [2 * radii[0], -0.1]])    # bpm needs a bond: a far pair
+    packing = Packing(x_m=np.vstack([np.c_[x_m, -radii], far]),
+                      r_m=np.r_[radii, radii[0], radii[0]],
+                      bonds=np.array([[len(radii), len(radii) + 1]]), disc_radius_m=0.1,
+                      thickness_m=THICKNESS_M, porosity_target=0.0, removed_floaters=0)
+    bins = strip_bins(packing, np.r_[np.ones(len(radii), bool), False, False])
+    dt = _dt(micro, packing)
+    gap0, speed = 1e-6, 1e-5 / (2000 * dt)          # 10 um into the strip in ~2000 steps
+    probe = _run(folder, "bearing_strip", packing, micro, NUMERICS, timestep_s=dt,
+                 speed_m_s=speed, wall_y0_m=gap0, steps=2100, strip=asdict(strip),
+                 strip_bins=bins, near_top_m=-0.05, near_bot_m=-1.0)
+    return speed * probe[:, 0] - gap0, np.abs(probe[:, 1:]), bins
+
+
+def press_strip(folder: Path, micro: Microparameters, strip: Strip = STRIP) -> list[Check]:
+    """A disc of 1 mm and one of 1.5 mm pressed into a packing strip: each carries the Winkler
+    layer's k = E_s t (2 r) / h; a row of equal discs tiling the strip's width carries its
+    load per travel E_s (w t) / h."""
+    e_s, h = strip.modulus_GPa * 1e9, strip.thickness_mm * 1e-3
+    out = []
+    # a 2 mm disc just outside the strip's half-width (centre at 13.5 mm) shares the others'
+    # height: it must carry nothing
+    half = strip.width_mm * 0.5e-3
+    travel, loads, bins = _press_strip(folder / "discs", micro, [1.0e-3, 1.5e-3, 2.0e-3],
+                                       [-5e-3, 5e-3, half + 1e-3], strip)
+    sel = travel > 1e-6
+    for k, b in enumerate(bins[:2]):
+        slope = np.polyfit(travel[sel], loads[sel, k], 1)[0]
+        out.append(Check(f"strip: disc of r = {b['radius_m'] * 1e3:g} mm pressed in, "
+                         "k = E_s t 2 r / h", float(slope),
+                         e_s * THICKNESS_M * 2 * b["radius_m"] / h, "N/m"))
+    out.append(Check("strip: a disc beyond |x| = w / 2 carries no load", float(loads[:, 2].max()),
+                     0.0, "N"))
+    r = 1.25e-3
+    n = int(round(strip.width_mm * 1e-3 / (2 * r)))         # 10 discs of 2.5 mm tile 25 mm
+    centres = (np.arange(n) - (n - 1) / 2) * 2 * r
+    travel, loads, _ = _press_strip(folder / "row", micro, [r] * n, centres, strip)
+    sel = travel > 1e-6
+    slope = np.polyfit(travel[sel], loads[sel].sum(axis=1), 1)[0]
+    out.append(Check("strip: a row across its width, load per travel = E_s w t / h",
+                     float(slope), e_s * strip.width_mm * 1e-3 * THICKNESS_M / h, "N/m"))
+    return out
+
+
 def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,
                   radius=1.0e-3, strain=2e-4) -> list[Check]:
     """Triangular lattice of equal discs, bond shear stiffness off (kn_ks = 1e6)."""
@@ -244,4 +298,5 @@ def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,
 
 
 # every check, in the README table's order (benchmarks/mapping_checks.py prints them all)
-ALL_CHECKS = (pull_pair, shear_pair, bend_pair, press_pair, slide_pair, press_wall, lattice_strip)
+ALL_CHECKS = (pull_pair, shear_pair, bend_pair, press_pair, slide_pair, press_wall, press_strip,
+              lattice_strip)

@@ -216,6 +216,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     _plot_history(cal, folder / "history.png")
     centre, steps, fit, rows, members = cal.fits[0]
     plot_fit(fit, free, folder / "fit.png", members)
+    (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     best = cal.best()
     cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
     target = cal.target
@@ -297,12 +298,13 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "by F*/F and E_c so that strength/E_c lands on d* moved X0 to the sweep centre "
               f"above in {jump_runs} run(s):", "",
               "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
-              "disp. err % |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+              "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for n, s in enumerate(cal.history):
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
                      f"{s.x['tau_c']:.4g} | {_fmt(s.result.get('peak_load_kN'))} | "
                      f"{_fmt(s.result.get('peak_displacement_mm'))} | "
-                     f"{s.errors['peak_load_kN']:.2f} | {s.errors['peak_displacement_mm']:.2f} |")
+                     f"{s.errors['peak_load_kN']:.2f} | {s.errors['peak_displacement_mm']:.2f} | "
+                     f"{_fraction(s.result)} |")
     lines += ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
               fit_markdown(fit, free), "![regression](fit.png)", "",
               "## Curves and history", "", "![curves](curves.png)", "",
@@ -353,10 +355,18 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     with open(folder / "history.json", "w") as fh:
         json.dump([{"kind": s.kind, "x": s.x, "errors": s.errors,
                     "result": {k: s.result.get(k) for k in ("status", "peak_load_kN",
-                                                             "peak_displacement_mm", "run_dir")}}
+                                                             "peak_displacement_mm",
+                                                             "valid_fraction", "run_dir")}}
                    for s in cal.history], fh, indent=2)
     return folder / "report.md"
 
 
 def _fmt(v) -> str:
     return "-" if v is None else f"{v:.4g}"
+
+
+def _fraction(result: dict) -> str:
+    """A state point's valid tests as 'k/n' (its ensemble's valid fraction)."""
+    n = len(result.get("seeds") or [1])
+    f = result.get("valid_fraction")
+    return "-" if f is None else f"{round(f * n)}/{n}"

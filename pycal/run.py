@@ -45,7 +45,7 @@ RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy fro
 STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 6
+POSTPROCESS_VERSION = 7
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -111,11 +111,17 @@ def _tail(path: Path, lines: int = 15) -> str:
         return ""
 
 
+CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
+                 "specimen_mm", "lateral_mm")
+
+
 def read_curve(folder: Path) -> np.ndarray:
-    """Columns: displacement_mm, load_kN, top_kN, bottom_kN, kinetic_J."""
+    """Columns (CURVE_COLUMNS): the platens' displacement (mm), load (kN), the top and bottom
+    jaws' loads (kN), kinetic energy (J), the disc's own diametral shortening and its
+    horizontal diameter's change at mid-height (mm)."""
     path = folder / "curve.txt"
     if not path.exists() or path.stat().st_size == 0:
-        return np.empty((0, 5))
+        return np.empty((0, len(CURVE_COLUMNS)))
     rows = []
     for line in path.read_text().splitlines():
         if line.startswith("#") or not line.strip():
@@ -123,8 +129,8 @@ def read_curve(folder: Path) -> np.ndarray:
         try:
             rows.append([float(v) for v in line.split()])
         except ValueError:
-            rows.append([float("nan")] * 5)
-    return np.array(rows, dtype=float).reshape(-1, 5)
+            rows.append([float("nan")] * len(CURVE_COLUMNS))
+    return np.array(rows, dtype=float).reshape(-1, len(CURVE_COLUMNS))
 
 
 def _log_facts(folder: Path) -> dict:
@@ -287,7 +293,9 @@ def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
 
 def _summary(curve: np.ndarray) -> dict:
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
-        return {"peak_load_kN": None, "peak_displacement_mm": None}
+        return {"peak_load_kN": None, "peak_displacement_mm": None,
+                "platen_displacement_mm": None, "specimen_displacement_mm": None,
+                "lateral_expansion_mm": None}
     peak = int(np.argmax(curve[:, 1]))
     load, disp = curve[peak, 1], curve[peak, 0]
     work_to_peak = float(work_J(curve)[peak])
@@ -303,7 +311,10 @@ def _summary(curve: np.ndarray) -> dict:
     # the peak sample) does not count as inertia of the loading
     kinetic_ratio = float(np.median(window[:, 4])) / work_to_peak if work_to_peak > 0 else 0.0
     slope = initial_slope_kN_per_mm(curve[:, :2])
-    return {"peak_load_kN": float(load), "peak_displacement_mm": float(disp),
+    return {"peak_load_kN": float(load), "peak_displacement_mm": float(curve[peak, 5]),
+            "platen_displacement_mm": float(disp),
+            "specimen_displacement_mm": float(curve[peak, 5]),
+            "lateral_expansion_mm": float(curve[peak, 6]),
             "imbalance_at_peak": float(imbalance), "kinetic_to_work_at_peak": float(kinetic_ratio),
             "quasi_static": bool(imbalance <= IMBALANCE_LIMIT and
                                  kinetic_ratio <= KINETIC_RATIO_LIMIT),
@@ -321,7 +332,8 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     key = run_key(study)
     stored = store.load(key)
     if stored is not None:
-        return {**stored, "run_dir": str(store.path(key)), "cached": True}
+        return with_displacement({**stored, "run_dir": str(store.path(key)), "cached": True},
+                                 study)
     packing = packing or load_packing(study.specimen, store.root)
     scratch = store.scratch(key)
     ctx = render_deck(study, packing, scratch)
@@ -340,8 +352,7 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
               else np.empty((0, 4)))
     for name in ("bonds.dump", "atoms.dump"):        # snapshots served their purpose
         (scratch / name).unlink(missing_ok=True)
-    _write_csv(scratch / "curve.csv", "displacement_mm,load_kN,top_kN,bottom_kN,kinetic_J",
-               curve)
+    _write_csv(scratch / "curve.csv", ",".join(CURVE_COLUMNS), curve)
     _write_csv(scratch / "cracks.csv", "x_mm,y_mm,displacement_mm,mode", cracks)
     summary = _summary(curve)
     peak_n = (summary["peak_load_kN"] or 0.0) * 1e3
@@ -364,7 +375,15 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     }
     if status in ("timeout", "killed"):     # transient: record nothing as finished
         store.discard(scratch)
-        return {**result, "status": "failed" if status == "killed" else status, "run_dir": None,
-                "cached": False}
+        return with_displacement({**result, "status": "failed" if status == "killed" else
+                                  status, "run_dir": None, "cached": False}, study)
     final = store.commit(scratch, key, result)
-    return {**result, "run_dir": str(final), "cached": False}
+    return with_displacement({**result, "run_dir": str(final), "cached": False}, study)
+
+
+def with_displacement(result: dict, study: Study) -> dict:
+    """`peak_displacement_mm` is the displacement the lab measured (`target.displacement`):
+    the disc's own shortening (stored default) or the platens' travel, strips included."""
+    if study.target is not None and study.target.displacement == "platens":
+        return {**result, "peak_displacement_mm": result.get("platen_displacement_mm")}
+    return result

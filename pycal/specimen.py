@@ -61,13 +61,15 @@ class Packing:
     def platen_bottom_m(self) -> float:
         return float(np.min(self.x_m[:, 1] - self.r_m))
 
-    def jaw_centres_m(self, jaw_radius_m: float) -> tuple[float, float]:
+    def jaw_centres_m(self, jaw_radius_m: float, which=None) -> tuple[float, float]:
         """Centres (y) of the top and bottom jaw circles of radius `jaw_radius_m` that touch
-        the packing without overlapping any disc: disc i lies inside a jaw centred at
-        (0, yc) when x_i^2 + (y_i - yc)^2 <= (R_j - r_i)^2, so the top jaw sits at
-        yc = max_i (y_i - sqrt((R_j - r_i)^2 - x_i^2)), the bottom one mirrored."""
-        reach = np.sqrt((jaw_radius_m - self.r_m) ** 2 - self.x_m[:, 0] ** 2)
-        return (float(np.max(self.x_m[:, 1] - reach)), float(np.min(self.x_m[:, 1] + reach)))
+        the discs `which` (a mask; default all) without overlapping any of them: disc i lies
+        inside a jaw centred at (0, yc) when x_i^2 + (y_i - yc)^2 <= (R_j - r_i)^2, so the top
+        jaw sits at yc = max_i (y_i - sqrt((R_j - r_i)^2 - x_i^2)), the bottom one mirrored."""
+        which = slice(None) if which is None else which
+        x, r = self.x_m[which], self.r_m[which]
+        reach = np.sqrt((jaw_radius_m - r) ** 2 - x[:, 0] ** 2)
+        return (float(np.max(x[:, 1] - reach)), float(np.min(x[:, 1] + reach)))
 
 
 def specimen_hash(spec: Specimen) -> str:

@@ -18,6 +18,7 @@ import yaml
 
 PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c")
 PARAMETER_UNITS = {"E_c": "GPa", "kn_ks": "-", "mu": "-", "sigma_c": "MPa", "tau_c": "MPa"}
+DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
@@ -48,6 +49,18 @@ PLATENS = ("jaws", "flat")
 
 
 @dataclass(frozen=True)
+class Strip:
+    """A compliant packing strip (plywood, hardboard) between each bearing and the disc, as
+    ASTM C496, EN 12390-6 and GB/T 50081 prescribe. A Winkler layer: a disc of diameter 2 r
+    pressed into it by delta carries F = E_s t 2 r delta / h, and only discs within
+    |x| <= width / 2 touch it (ASTM C496: 3.2 mm x 25 mm)."""
+
+    thickness_mm: float
+    width_mm: float
+    modulus_GPa: float
+
+
+@dataclass(frozen=True)
 class Loading:
     platens: str = "jaws"             # ISRM curved jaws, or "flat": the paper's rigid walls
     jaw_radius_ratio: float = 1.5     # jaw radius over disc radius (ISRM: 1.5)
@@ -59,6 +72,7 @@ class Loading:
                                       # split (README "What the peak means": measured)
     max_displacement_mm: float | None = None  # ... or at this jaw displacement; None: ten
                                       # times the expected peak displacement
+    strip: Strip | None = None        # packing strips; None: the bearing touches the disc
 
 
 @dataclass(frozen=True)
@@ -107,6 +121,9 @@ class Target:
     error_displacements_mm: tuple = ()
     peak_load_se_kN: float = 0.0      # uncertainty of the target value: the lab's scatter sd
     peak_displacement_se_mm: float = 0.0  # for one specimen, sd / sqrt(n) for n specimens
+    displacement: str = "specimen"    # which displacement the lab measured: the disc's own
+                                      # (an extensometer; the paper's bare rigid platens) or
+                                      # "platens" (the crosshead, strips included)
 
     def values(self) -> dict:
         return {"peak_load_kN": self.peak_load_kN,
@@ -124,6 +141,8 @@ class Calibration:
     tolerance_percent: float = 2.0
     iterations: int = 4
     holdout: int = 0                  # fresh packings for the held-out check (0: the ensemble's N)
+    require_valid: bool = False       # exit 1 when the estimate is valid on fewer than 3 of 4
+                                      # packings (VALID_FRACTION_REQUIRED)
 
 
 @dataclass(frozen=True)
@@ -164,8 +183,8 @@ def _number(file, key, value, *, positive=False, nonnegative=False, lo=None, hi=
             integer=False, open_lo=False, open_hi=False, choices=None):
     if choices is not None:         # a word from a fixed list, not a number
         if value == "strips":
-            raise StudyError(file, key, "ASTM C496 bearing strips are not modelled (a rigid "
-                             "wall cannot spread load like a compliant strip); use jaws or flat")
+            raise StudyError(file, key, "strips are not a bearing: give loading.strip "
+                             "{thickness_mm, width_mm, modulus_GPa} with jaws or flat")
         if value not in choices:
             raise StudyError(file, key, f"must be one of {', '.join(choices)}, got {value!r}")
         return value
@@ -193,7 +212,8 @@ def _number(file, key, value, *, positive=False, nonnegative=False, lo=None, hi=
     if hi is not None and (value > hi or (open_hi and value == hi)):
         raise StudyError(file, key, f"must be {'below' if open_hi else 'at most'} {hi}, "
                                     f"got {value}")
-    return value
+    # one type per field, so 2400 and 2400.0 are one value in every key
+    return value if integer else float(value)
 
 
 # field -> validator keywords; every field of these sections is optional (dataclass default)
@@ -210,7 +230,7 @@ _SECTION_RULES = {
         "jaw_radius_ratio": dict(lo=1, open_lo=True),
         "platen_speed_m_s": dict(positive=True), "transit_times": dict(positive=True),
         "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
-        "max_displacement_mm": dict(positive=True)}),
+        "max_displacement_mm": dict(positive=True), "strip": None}),
     "numerics": (Numerics, {
         "timestep_factor": dict(positive=True), "local_damping": dict(lo=0, hi=1, open_hi=True),
         "bond_damping": dict(nonnegative=True, hi=1.0),
@@ -242,8 +262,27 @@ def _section(file, name, raw):
     for key, value in raw.items():
         if key not in rules:
             raise StudyError(file, f"{name}.{key}", f"unknown key; known: {', '.join(rules)}")
-        values[key] = _number(file, f"{name}.{key}", value, **rules[key])
+        if key == "strip":
+            values[key] = _strip(file, value)
+        else:
+            values[key] = _number(file, f"{name}.{key}", value, **rules[key])
     return cls(**values)
+
+
+def _strip(file, raw) -> Strip | None:
+    if raw is None:
+        return None
+    raw = _mapping(file, "loading.strip", raw)
+    known = [f.name for f in fields(Strip)]
+    for key in raw:
+        if key not in known:
+            raise StudyError(file, f"loading.strip.{key}", f"unknown key; known: "
+                                                           f"{', '.join(known)}")
+    for key in known:
+        if key not in raw:
+            raise StudyError(file, f"loading.strip.{key}", "missing required key")
+    return Strip(**{k: _number(file, f"loading.strip.{k}", raw[k], positive=True)
+                    for k in known})
 
 
 def _parameters(file, section, raw, *, required, rules=None):
@@ -390,7 +429,7 @@ def _target(file, raw, folder: Path) -> Target | None:
         return None
     raw = _mapping(file, "target", raw)
     known = {"peak_load_kN", "peak_displacement_mm", "curve", "error_displacements_mm",
-             "peak_load_sd_kN", "peak_displacement_sd_mm"}
+             "peak_load_sd_kN", "peak_displacement_sd_mm", "displacement"}
     for key in raw:
         if key not in known:
             raise StudyError(file, f"target.{key}", f"unknown key; known: {', '.join(known)}")
@@ -410,8 +449,12 @@ def _target(file, raw, folder: Path) -> Target | None:
     disp, disp_se = _target_value(file, "target.peak_displacement_mm",
                                   raw["peak_displacement_mm"], raw.get("peak_displacement_sd_mm"),
                                   "target.peak_displacement_sd_mm")
+    displacement = raw.get("displacement", "specimen")
+    if displacement not in DISPLACEMENTS:
+        raise StudyError(file, "target.displacement", f"must be one of "
+                         f"{', '.join(DISPLACEMENTS)}, got {displacement!r}")
     return Target(
-        peak_load_kN=load, peak_displacement_mm=disp, curve=curve,
+        peak_load_kN=load, peak_displacement_mm=disp, curve=curve, displacement=displacement,
         error_displacements_mm=tuple(
             _number(file, f"target.error_displacements_mm[{i}]", v, positive=True)
             for i, v in enumerate(errs)),
@@ -432,6 +475,11 @@ def _calibration(file, raw) -> Calibration:
             out[key] = value
         elif key in ("iterations", "holdout"):
             out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=0)
+        elif key == "require_valid":
+            if not isinstance(value, bool):
+                raise StudyError(file, "calibration.require_valid",
+                                 f"must be true or false, got {value!r}")
+            out[key] = value
         elif key == "r2_threshold":
             out[key] = _number(file, "calibration.r2_threshold", value, lo=0, hi=1)
         else:
@@ -457,9 +505,17 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
             raise StudyError("--set", name, f"value must be finite, got {text!r}")
         if name in PARAMETERS:
             section, key = "initial", name
+        elif name.startswith("loading.strip."):       # a field of the nested strip
+            key = name.split(".", 2)[2]
+            loading = raw.setdefault("loading", {})
+            if not isinstance(loading, dict):
+                loading = raw["loading"] = {}
+            strip = loading.get("strip")
+            loading["strip"] = {**(strip if isinstance(strip, dict) else {}), key: value}
+            continue
         elif "." in name and name.split(".", 1)[0] in _SECTION_RULES:
             section, key = name.split(".", 1)
-            if key not in _SECTION_RULES[section][1]:
+            if key not in _SECTION_RULES[section][1] or key == "strip":
                 raise StudyError("--set", name, f"unknown field; known in {section}: "
                                                 f"{', '.join(_SECTION_RULES[section][1])}")
         else:
@@ -492,8 +548,24 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
         if key not in _TOP_KEYS:
             raise StudyError(path, str(key), f"unknown key; known: {', '.join(sorted(_TOP_KEYS))}")
     file_raw, raw = raw, _apply_overrides(raw, overrides or [])
+    try:
+        return _validate(path, raw, file_raw)
+    except StudyError as exc:       # a fault in a --set value is the command line's, not the file's
+        for item in overrides or []:
+            key = _override_key(item.split("=", 1)[0].strip())
+            if exc.key == key or (key.startswith("loading.strip.")
+                                  and exc.key.startswith("loading.strip")):
+                raise StudyError(f"--set {item}", exc.key, exc.message) from None
+        raise
 
-    name = raw.get("name", path.parent.name)
+
+def _override_key(name: str) -> str:
+    """The study key a `--set NAME` writes (a bare microparameter is `initial.NAME`)."""
+    return f"initial.{name}" if name in PARAMETERS else name
+
+
+def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
+    name = raw.get("name", path.resolve().parent.name)
     if not isinstance(name, str) or not NAME_PATTERN.match(name):
         raise StudyError(path, "name", "must be 1-64 characters of letters, digits, '_', '.', "
                                        f"'-', got {name!r}")
@@ -506,6 +578,9 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
         raise StudyError(path, "specimen.radius_max_mm", "particles too large for the disc "
                          "(need diameter_mm >= 4 radius_max_mm)")
     loading = _section(path, "loading", raw.get("loading"))
+    if loading.strip is not None and loading.strip.width_mm > specimen.diameter_mm:
+        raise StudyError(path, "loading.strip.width_mm", f"{loading.strip.width_mm:g} mm is "
+                         f"wider than the disc ({specimen.diameter_mm:g} mm)")
     numerics = _section(path, "numerics", raw.get("numerics"))
     if "initial" not in raw:
         raise StudyError(path, "initial", "missing required key")

@@ -22,7 +22,7 @@ from .study import PARAMETERS, Study, StudyError
 
 TABLE_COLUMNS = [*PARAMETERS, "status", "peak_load_kN", "peak_displacement_mm",
                  "peak_load_se_kN", "peak_displacement_se_mm", "initial_slope_kN_per_mm",
-                 "ensemble", "valid", "quasi_static",
+                 "ensemble", "valid", "valid_fraction", "quasi_static", "quasi_static_fraction",
                  "wall_s", "run_dir"]
 MEMBER_COLUMNS = [*PARAMETERS, "seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
                   "run_dir"]

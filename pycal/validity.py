@@ -26,6 +26,8 @@ A run that is not quasi-static, or whose maximum comes in the first samples, is 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 FIRST_DROP = 0.05          # the first failure: load 5 % below its running maximum
@@ -35,6 +37,22 @@ DIAMETER_BAND_RATIO = 0.25  # the loaded-diameter band: |x| < R / 4
 SPLIT_SLICES = 10
 SPLIT_COVERAGE = 0.8       # slices of the band that must hold broken bonds
 EARLY_SAMPLES = 10         # a maximum this early means the jaws never loaded the disc
+
+
+@dataclass(frozen=True)
+class Rules:
+    """The validity rule's numbers (the module's constants by default); other values serve the
+    sensitivity table (benchmarks/validity_sensitivity.py), never a run's own verdict."""
+
+    first_event_bonds: int = FIRST_EVENT_BONDS
+    centre_band_ratio: float = CENTRE_BAND_RATIO
+    diameter_band_ratio: float = DIAMETER_BAND_RATIO
+    split_slices: int = SPLIT_SLICES
+    split_coverage: float = SPLIT_COVERAGE
+    early_samples: int = EARLY_SAMPLES
+
+
+RULES = Rules()
 
 
 def first_failure(curve: np.ndarray) -> dict:
@@ -49,7 +67,7 @@ def first_failure(curve: np.ndarray) -> dict:
 
 
 def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status: str,
-           quasi_static: bool | None) -> dict:
+           quasi_static: bool | None, rules: Rules = RULES) -> dict:
     """Validity and the figures behind it. `cracks` rows: x_mm, y_mm, displacement_mm, mode."""
     out = {"valid": False, "invalid_reason": "", "first_break_load_kN": None,
            "first_break_displacement_mm": None, "first_drop_load_kN": None,
@@ -73,27 +91,27 @@ def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status:
         out["first_drop_displacement_mm"] = float(curve[first["top"], 0])
         peak = int(np.argmax(curve[:, 1]))
         spacing = float(curve[1, 0] - curve[0, 0])
-        event = cracks[cracks[:, 2] > curve[peak, 0] - spacing][:FIRST_EVENT_BONDS]
+        event = cracks[cracks[:, 2] > curve[peak, 0] - spacing][:rules.first_event_bonds]
         if len(event):
             x, y = float(np.median(event[:, 0])), float(np.median(event[:, 1]))
             offset = abs(y) / disc_radius_mm
             out.update(initiation_x_mm=x, initiation_y_mm=y, initiation_offset_ratio=offset)
-            if offset > CENTRE_BAND_RATIO:
+            if offset > rules.centre_band_ratio:
                 where = "top jaw" if y > 0 else "bottom jaw"
                 reasons.append(f"the splitting crack started near the {where} (y = {y:.3g} mm, "
                                f"{offset:.2f} R from the centre; a valid test starts within "
-                               f"{CENTRE_BAND_RATIO} R)")
+                               f"{rules.centre_band_ratio} R)")
         else:
             reasons.append("the load dropped with no bond broken (a slip, not a crack)")
-    band = cracks[np.abs(cracks[:, 0]) < DIAMETER_BAND_RATIO * disc_radius_mm]
+    band = cracks[np.abs(cracks[:, 0]) < rules.diameter_band_ratio * disc_radius_mm]
     slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
-                      * SPLIT_SLICES).astype(int), 0, SPLIT_SLICES - 1)
-    coverage = len(np.unique(slices)) / SPLIT_SLICES
+                      * rules.split_slices).astype(int), 0, rules.split_slices - 1)
+    coverage = len(np.unique(slices)) / rules.split_slices
     out["split_coverage"] = coverage
-    if status == "ok" and coverage < SPLIT_COVERAGE:
+    if status == "ok" and coverage < rules.split_coverage:
         reasons.append(f"no split along the loaded diameter: broken bonds fill {coverage:.0%} "
-                       f"of its height (a valid split fills {SPLIT_COVERAGE:.0%})")
-    if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES:
+                       f"of its height (a valid split fills {rules.split_coverage:.0%})")
+    if int(np.argmax(curve[:, 1])) < rules.early_samples:
         reasons.append("the maximum load came in the first samples: the disc failed before "
                        "the jaws loaded it (strengths too low for this loading rate)")
     if quasi_static is False:

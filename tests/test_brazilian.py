@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pycal.render import strip_indentation_mm
 from pycal.run import run_study
 from pycal.store import Store
+from pycal.study import load_study
 
 from .conftest import SMALL, pycal
 
@@ -32,7 +34,7 @@ def test_peak_is_the_maximum_of_the_curve_and_the_run_stops_after_the_split(smal
     curve = _curve(small_result)
     peak = int(np.argmax(curve[:, 1]))
     assert small_result["peak_load_kN"] == _csv(curve[peak, 1])
-    assert small_result["peak_displacement_mm"] == _csv(curve[peak, 0])
+    assert small_result["peak_displacement_mm"] == _csv(curve[peak, 5])   # the disc's own
     # the run went on past the maximum until the load had fallen 30 % (the study's drop), and
     # stopped within two samples of that (the halt fix checks every sample)
     below = np.flatnonzero(curve[peak:, 1] < 0.7 * curve[peak, 1])
@@ -137,10 +139,13 @@ def test_scene_rate_makes_stiffer_discs_the_same_problem(small_study, store):
     assert stiffer["platen_speed_m_s"] == pytest.approx(stiff["platen_speed_m_s"] / 10 ** 0.5,
                                                         rel=1e-9)      # v ~ sigma_c / sqrt(E_c)
     # measured: loads equal to 1.9e-4 (the strain left at 1e-4 still shifts the contacts a
-    # little), so 5e-4; the peaks fall on the same sample, so the displacements scale exactly
+    # little), so 5e-4; the peaks fall on the same sample, so the platens' displacements scale
+    # exactly, and the disc's own (read from where the contacts sit) as the loads do (5.6e-5)
     assert stiffer["peak_load_kN"] == pytest.approx(stiff["peak_load_kN"], rel=5e-4)
+    assert stiffer["platen_displacement_mm"] == pytest.approx(
+        stiff["platen_displacement_mm"] / 10, rel=1e-9)
     assert stiffer["peak_displacement_mm"] == pytest.approx(stiff["peak_displacement_mm"] / 10,
-                                                            rel=1e-9)
+                                                            rel=5e-4)
 
 
 def test_another_packing_seed_is_another_packing(small_study, small_result, store):
@@ -188,3 +193,91 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
                          text=True, timeout=600)
     assert lmp.returncode == 0, lmp.stdout[-2000:]
     assert np.loadtxt(tmp_path / "deck" / "curve.txt")[:, 1].max() > 1.5 * ours[:, 1].max()
+
+
+def test_a_packing_mirrored_top_to_bottom_gives_the_mirrored_test(small_study, small_result,
+                                                                  store, tmp_path):
+    """The deck favours neither jaw: the same packing mirrored top to bottom (its jaws are
+    placed from the packing, so they mirror with it) splits at the same load, with the crack
+    start mirrored and the two jaws' loads swapped."""
+    from pycal.specimen import load_packing
+
+    packing = load_packing(small_study.specimen, store.root)
+    mirrored = replace(packing, x_m=packing.x_m * np.array([1.0, -1.0]))
+    flipped = run_study(small_study, Store(tmp_path), packing=mirrored)
+    assert flipped["status"] == small_result["status"] == "ok"
+    ours, theirs = _curve(small_result), _curve(flipped)
+    # the mirrored sums run in another order (neighbour bins), so round-off differs: measured
+    # at most 1.7e-8 of the peak on the load and 3.6e-8 on a jaw's load over the whole curve,
+    # 1.2e-10 at the peak; 1e-7 of the peak bounds that, while a bottom jaw placed 0.1 um
+    # too high (a 90 N preload on one disc) moved the load by 1e-3 of the peak
+    peak = ours[:, 1].max()
+    assert theirs.shape == ours.shape
+    assert np.abs(theirs[:, 1] - ours[:, 1]).max() < 1e-7 * peak
+    assert np.abs(theirs[:, 2] - ours[:, 3]).max() < 1e-7 * peak      # top <-> bottom
+    assert flipped["peak_load_kN"] == pytest.approx(small_result["peak_load_kN"], rel=1e-9)
+    # the crack start is the median of discrete bond positions: mirrored to the digit
+    assert flipped["initiation_y_mm"] == pytest.approx(-small_result["initiation_y_mm"],
+                                                       rel=1e-9)
+
+
+def test_with_rigid_jaws_the_specimen_and_platen_displacements_differ_by_the_contact_overlap(
+        small_result):
+    """The platens travel the disc's own shortening plus each jaw contact's overlap; a rigid
+    jaw presses a disc by its load over k = 2 E_c t, so at the peak the difference is about
+    2 F / (2 E_c t) when each jaw's load sits on one disc, as it does on this coarse disc."""
+    curve = _curve(small_result)
+    peak = int(np.argmax(curve[:, 1]))
+    platen, specimen = curve[peak, 0], curve[peak, 5]
+    assert small_result["platen_displacement_mm"] == _csv(platen)
+    assert small_result["specimen_displacement_mm"] == _csv(specimen)
+    assert small_result["peak_displacement_mm"] == _csv(specimen)    # target.displacement
+    k_wall = 2 * 9.0e9 * 0.015                                   # 2 E_c t, N/m
+    overlap_mm = 2 * curve[peak, 1] * 1e3 / k_wall * 1e3
+    # measured 1.011 times it (C35 at the demo's estimate: 0.97): a contact disc off the
+    # jaw's axis is pressed along a tilted normal, and discs that meet the jaw later add their
+    # gap, a few per cent; a gauge that missed the disc's own shortening (reading the platens,
+    # or nothing) would give 0 or 3.9 times it
+    assert 0.9 < (platen - specimen) / overlap_mm < 1.05
+    # the disc widens under diametral load (at the peak about a tenth of its shortening)
+    assert 0.0 < small_result["lateral_expansion_mm"] < specimen
+
+
+STRIP_SET = ("--set", "loading.strip.thickness_mm=1", "--set", "loading.strip.width_mm=10",
+             "--set", "loading.strip.modulus_GPa=0.27")
+
+
+def test_a_strip_deck_runs_with_plain_lammps_and_its_modulus_is_live(store_root, tmp_path):
+    """The small disc with packing strips (1 mm x 10 mm, 0.27 GPa): pycal's run and the
+    rendered deck under plain lmp give the same curve, and `-var strip_modulus` reaches every
+    bin's contact stiffness. At the peak the platens travel beyond the disc's own shortening
+    by the two strips' indentation, which contact mechanics gives independently of the deck:
+    the disc's arc pressed into a Winkler layer (render.strip_indentation_mm, the loading
+    rate's law)."""
+    import subprocess
+
+    from pycal.lammps_env import lmp_executable
+
+    proc = pycal("run", SMALL, *STRIP_SET, "--json")
+    assert proc.returncode == 0, proc.stderr
+    ours = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert pycal("render", SMALL, *STRIP_SET, "-o", tmp_path / "deck").returncode == 0
+    runs = {}
+    for modulus in (None, "2.7"):
+        extra = [] if modulus is None else ["-var", "strip_modulus", modulus]
+        lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian", *extra],
+                             cwd=tmp_path / "deck", capture_output=True, text=True, timeout=600)
+        assert lmp.returncode == 0, lmp.stdout[-2000:]
+        runs[modulus] = np.loadtxt(tmp_path / "deck" / "curve.txt")
+    assert np.allclose(runs[None], _curve(ours), rtol=1e-6, atol=1e-9)
+
+    study = load_study(SMALL, [item for item in STRIP_SET if item != "--set"])
+    for modulus, curve in runs.items():
+        peak = int(np.argmax(curve[:, 1]))
+        strip = study.loading.strip if modulus is None else replace(
+            study.loading.strip, modulus_GPa=float(modulus))
+        law = 2 * strip_indentation_mm(curve[peak, 1], replace(
+            study, loading=replace(study.loading, strip=strip)))
+        # measured 0.944 of the law at 0.27 GPa and 0.850 at 2.7 GPa (the law treats the
+        # contact as continuous; a disc surface is a few grains): within 20 % below, 5 % above
+        assert 0.8 < (curve[peak, 0] - curve[peak, 5]) / law < 1.05, (modulus, law)

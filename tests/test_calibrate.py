@@ -8,9 +8,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
-from pycal.calibrate import Calibration
+from pycal.calibrate import Calibration, validity_warning
 from pycal.ensemble import run_ensemble
 from pycal.run import run_study
 from pycal.store import Store
@@ -139,9 +140,14 @@ def test_cli_calibrate_exits_0_when_it_converges_and_writes_the_report(tmp_path,
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     for key in ("estimate", "verified", "error_percent", "iterations", "runs", "wall_s",
-                "report", "interval", "identified", "holdout"):
+                "report", "interval", "identified", "holdout", "valid_fraction"):
         assert key in out
+    # one packing: its valid fraction is its own verdict, recomputed from its result.json
+    verified = json.loads((Path(out["verified"]["run_dir"]) / "result.json").read_text())
+    assert out["valid_fraction"] == float(verified["valid"])
+    assert out["holdout"]["valid_fraction"] is not None
     report = Path(out["report"])
+    assert json.loads((report.parent / "fit.json").read_text())["coefficients"]
     text = report.read_text()
     assert "Table 4 analogue" in text and "Table 3 analogue" in text
     for png in ("curves.png", "fit.png", "history.png", "cracks.png"):
@@ -203,3 +209,30 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     for name, value in expected.items():
         assert abs(new[name] - value) <= 1e-6 * abs(value), (name, new[name], value)
     assert new["tau_c"] - new["sigma_c"] >= 100.0 - 1e-6
+
+
+@pytest.mark.parametrize(("fraction", "packings", "warned"),
+                         [(0.75, 4, False), (6 / 8, 8, False), (5 / 8, 8, True),
+                          (0.74, 100, True), (1.0, 1, False), (0.0, 1, True)])
+def test_an_estimate_valid_on_fewer_than_three_of_four_packings_is_warned_of(fraction, packings,
+                                                                            warned):
+    # 3 of 4 is the rule's edge: 6/8 passes, 5/8 and 74 of 100 do not
+    text = validity_warning(fraction, packings)
+    assert (text is not None) is warned
+    if warned:
+        assert f"only {round(fraction * packings)} of {packings} packing(s)" in text
+
+
+def test_cli_calibrate_with_require_valid_exits_1_on_an_invalid_estimate(tmp_path, store_root):
+    """The converged twin above, with calibration.require_valid: its runs are stored, so this
+    reads them again. It exits 1 exactly when the verified packing is not a valid test."""
+    target = _single_truth(Store(store_root))
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="strictly-valid",
+                       calibration={"require_valid": True})
+    proc = pycal("calibrate", path, "--json", "--workers", "2")
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    verified = json.loads((Path(out["verified"]["run_dir"]) / "result.json").read_text())
+    assert out["converged"]
+    assert proc.returncode == (0 if verified["valid"] else 1), proc.stderr
+    if not verified["valid"]:
+        assert "require_valid" in proc.stderr

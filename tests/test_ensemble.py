@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from pycal.ensemble import run_ensemble
 from pycal.store import Store
@@ -83,3 +84,20 @@ def test_cli_run_on_an_ensemble(store_root):
         assert set(m) >= {"seed", "status", "peak_load_kN", "peak_displacement_mm", "valid",
                           "run_dir"}
     assert out["peak_load_kN"] == np.mean([m["peak_load_kN"] for m in out["members"]])
+
+
+@pytest.mark.parametrize(("steady", "quasi_static"), [
+    ([True] * 8, True), ([True] * 7 + [False], True), ([True] * 5 + [False] * 3, True),
+    ([True] * 3 + [False] * 2, True), ([True] * 4 + [False] * 4, False), ([False] * 8, False),
+    ([True], True), ([False], False)])
+def test_an_ensemble_is_quasi_static_when_more_than_half_its_packings_are(steady, quasi_static):
+    # constructed members (ok runs that differ only in their quasi-static flag): one packing's
+    # kinetic burst does not make the state point's loading rate too fast, a half does
+    from pycal.ensemble import aggregate
+
+    members = [{"status": "ok", "peak_load_kN": 10.0 + k, "peak_displacement_mm": 0.5,
+                "quasi_static": q, "valid": q} for k, q in enumerate(steady)]
+    out = aggregate(members, list(range(1, len(members) + 1)), 1.0)
+    assert out["quasi_static"] is quasi_static
+    assert out["quasi_static_fraction"] == sum(steady) / len(steady)
+    assert out["valid_fraction"] == sum(steady) / len(steady)   # no member is averaged away

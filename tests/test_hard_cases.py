@@ -69,10 +69,12 @@ def test_frictionless_contacts_need_a_slower_rate_and_are_flagged_until_then(sma
 
 def test_a_ten_times_softer_disc_peaks_ten_times_further(grid, small_result):
     # displacement at the peak ~ strength / E_c: E_c x0.1 moves the peak out tenfold by that
-    # law; measured 8.9x (at 6 % strain the jaws meet more discs, which stiffens the disc).
+    # law; measured 8.9x on the platens (at 6 % strain the jaws meet more discs, which stiffens
+    # the contact) and 9.65x on the disc itself, whose own shortening leaves the contacts out.
     # 0.5 bounds the rate's effect on this coarse disc (up to 2 % on its peak, loading_rate.py)
-    ratio = grid["E_c x0.1"]["peak_displacement_mm"] / small_result["peak_displacement_mm"]
-    assert abs(ratio - 8.9) < 0.5
+    soft, base = grid["E_c x0.1"], small_result
+    assert abs(soft["platen_displacement_mm"] / base["platen_displacement_mm"] - 8.9) < 0.5
+    assert abs(soft["specimen_displacement_mm"] / base["specimen_displacement_mm"] - 9.65) < 0.5
 
 
 def test_far_too_strong_bonds_give_no_peak_within_a_set_limit(small_study, store):

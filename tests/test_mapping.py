@@ -109,3 +109,16 @@ def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
         assert packing.thickness_m == mapping.THICKNESS_M
         cracks = classify_breaks(folder, study, packing, mapping._dt(MICRO, packing), 1.0)
         assert len(cracks) == 1 and cracks[0, 3] == mode, (scenario, cracks)
+
+
+def test_discs_pressed_into_a_packing_strip_carry_the_winkler_stiffness(tmp_path):
+    # ASTM C496's strip (3.2 mm x 25 mm) of 0.27 GPa: a disc of 1 mm and one of 1.5 mm each
+    # carry E_s t 2 r / h (their own bins), and ten 2.5 mm discs tiling the 25 mm width carry
+    # the strip's E_s w t / h; linear springs, so exact to round-off (measured 7e-14, 4e-13).
+    # A disc whose centre lies 1 mm beyond the strip's edge carries exactly nothing.
+    checks = mapping.press_strip(tmp_path, MICRO)
+    assert len(checks) == 4
+    for check in checks:
+        assert check.error <= STIFFNESS, check
+    outside = checks[2]
+    assert outside.expected == 0.0 and outside.measured == 0.0, outside

@@ -1,7 +1,9 @@
 # The paper's C35 disc (Li, Wang & Wang 2018): 100 mm diameter, 50 mm thick, radii uniform in
-# 1.0-2.0 mm, loaded by ISRM curved jaws (radius 1.5 R). Initial values are the paper's Table 2;
-# the target is eqs. 8-9 at Table 4 with mu = 1.24 (the paper does not print its observed
-# values; tests/data/paper.yaml holds its printed numbers).
+# 1.0-2.0 mm, loaded by ISRM curved jaws (radius 1.5 R) through packing strips (ASTM C496's
+# 3.2 mm x 25 mm, plywood of 0.27 GPa; README "Packing strips": how they were chosen). Initial
+# values are the paper's Table 2; the target is eqs. 8-9 at Table 4 with mu = 1.24 (the paper
+# does not print its observed values; tests/data/paper.yaml holds its printed numbers), its
+# displacement the disc's own (target.displacement: specimen).
 name: c35
 specimen:
   diameter_mm: 100
@@ -11,11 +13,12 @@ specimen:
   porosity: 0.16
   density_kg_m3: 2400
   seed: 1
-  ensemble: 8                # packings per state point (seeds 1-8); hold-out seeds 9-16
+  ensemble: 8                # packings per state point (seeds 1-8); hold-out seeds 9-24
 loading:
   platens: jaws
   jaw_radius_ratio: 1.5
   drop_fraction: 0.3
+  strip: {thickness_mm: 3.2, width_mm: 25, modulus_GPa: 0.27}
 numerics:
   timestep_factor: 0.5
 initial:
@@ -37,3 +40,6 @@ constraints:
 target:
   peak_load_kN: 27.29
   peak_displacement_mm: 0.634
+  displacement: specimen
+calibration:
+  holdout: 16               # held-out packings: seeds 9-24

@@ -1,11 +1,11 @@
 # Li Shouju, Wang Song, Wang Zhiyun (2018), "Microparameter estimation method of concrete
 # micro-constitutive model based on Brazilian test", J. Shandong Univ. Sci. Technol. 37(4):49-57.
-# Numbers printed in the source paper (see paper-digest.md). Units: E_c GPa, strengths MPa,
+# Numbers printed in the source paper (its Tables 2-5 and eqs. 7-9). Units: E_c GPa, strengths MPa,
 # loads kN, displacements mm.
 specimen:
   diameter_mm: 100
   thickness_mm: 50
-  particles: 1078          # not attainable with these radii, see paper-digest.md
+  particles: 1078          # not attainable with these radii (their area is 1.006 times the disc's)
   radius_mm: [1.0, 2.0]    # uniform distribution
 initial:                   # Table 2
   E_c: 9.0

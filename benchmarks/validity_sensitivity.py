@@ -1,0 +1,64 @@
+"""How the valid fraction at a point depends on the validity rule's numbers: the study's runs
+at that point (default: decks/c35 at its shipped estimate, seeds 1-16; stored runs are read,
+not recomputed) judged again with first-event counts 3 / 5 / 10 / 20 and centre bands 0.4 /
+0.5 / 0.6 R. Prints the table of valid fractions.
+
+    python benchmarks/validity_sensitivity.py [STUDY] [--seeds N] [--set NAME=VALUE ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from pycal.ensemble import member, seeds
+from pycal.store import Store
+from pycal.study import load_study
+from pycal.sweep import run_studies
+from pycal.validity import Rules, assess
+
+ROOT = Path(__file__).resolve().parent.parent
+FIRST_EVENTS = (3, 5, 10, 20)
+CENTRE_BANDS = (0.4, 0.5, 0.6)
+
+
+def verdict(run_dir: str, disc_radius_mm: float, rules: Rules) -> bool:
+    """A stored run judged again with `rules`, from its own curve.csv and cracks.csv."""
+    folder = Path(run_dir)
+    result = json.loads((folder / "result.json").read_text())
+    curve = np.loadtxt(folder / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
+    cracks = np.loadtxt(folder / "cracks.csv", delimiter=",", skiprows=1, ndmin=2).reshape(-1, 4)
+    return assess(curve, cracks, disc_radius_mm, result["status"], result.get("quasi_static"),
+                  rules)["valid"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("study", nargs="?", default=str(ROOT / "decks" / "c35" / "study.yaml"))
+    ap.add_argument("--seeds", type=int, default=16)
+    ap.add_argument("--set", action="append", default=[])
+    args = ap.parse_args()
+    study = load_study(args.study, args.set)
+    runs = run_studies([member(study, s) for s in seeds(study, count=args.seeds)], Store(),
+                       workers=2, progress=False)
+    dirs = [r["run_dir"] for r in runs if r.get("run_dir")]
+    print(f"{study.name} at {study.initial.as_dict()}, {len(dirs)} packings\n")
+    print("| first-event bonds | " + " | ".join(f"centre band {b} R" for b in CENTRE_BANDS)
+          + " |")
+    print("|---:|" + "---:|" * len(CENTRE_BANDS))
+    for n in FIRST_EVENTS:
+        cells = []
+        for band in CENTRE_BANDS:
+            rules = replace(Rules(), first_event_bonds=n, centre_band_ratio=band)
+            valid = sum(verdict(d, study.specimen.diameter_mm / 2, rules) for d in dirs)
+            cells.append(f"{valid}/{len(dirs)}")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

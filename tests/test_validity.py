@@ -1,0 +1,131 @@
+"""The validity rule on constructed curves and crack lists whose right verdict is known by
+construction: a crack start at the centre, at each jaw, just inside and just outside the centre
+band, the first-event count, a split that does or does not run the loaded diameter, an early
+maximum. Each number of the rule (centre band, first-event count, diameter band, slices,
+coverage, early samples) sits next to a case on each side of it, so changing any of them fails
+a test here (checked by changing each)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pycal.validity import assess
+
+R_MM = 50.0                      # the disc's radius
+SPACING_MM = 0.01                # curve samples every 0.01 mm
+PEAK_INDEX = 50                  # the maximum is sample 50 unless a test moves it
+
+
+def _curve(peak_index: int = PEAK_INDEX) -> np.ndarray:
+    """A rise to 20 kN at `peak_index`, then a fall to 60 % in two samples (the split)."""
+    n = peak_index + 3
+    d = np.arange(n) * SPACING_MM
+    load = np.r_[np.linspace(0.0, 20.0, peak_index + 1), 15.0, 12.0]
+    return np.c_[d, load]
+
+
+def _split(x_mm: float = 0.0, slices=range(10)) -> list:
+    """One broken bond at the middle of each of the given tenths of the loaded diameter's
+    height, after the peak (the through split)."""
+    after = (PEAK_INDEX + 1.5) * SPACING_MM
+    return [(x_mm, -R_MM + (k + 0.5) * 2 * R_MM / 10, after, 0) for k in slices]
+
+
+def _event(ys_mm, peak_index: int = PEAK_INDEX) -> list:
+    """Bonds that break in the sample of the maximum, in the order given (the crack start)."""
+    at = (peak_index - 0.5) * SPACING_MM
+    return [(0.0, y, at + 1e-6 * k, 0) for k, y in enumerate(ys_mm)]
+
+
+def _assess(rows, curve=None, status="ok", quasi_static=True) -> dict:
+    return assess(_curve() if curve is None else curve, np.array(rows, dtype=float), R_MM,
+                  status, quasi_static)
+
+
+def test_a_split_started_at_the_centre_is_valid():
+    out = _assess(_event([1.0] * 5) + _split())
+    assert out["valid"] is True and out["invalid_reason"] == ""
+    assert out["initiation_y_mm"] == 1.0
+    assert out["split_coverage"] == 1.0
+
+
+@pytest.mark.parametrize(("y_mm", "where"), [(40.0, "top jaw"), (-40.0, "bottom jaw")])
+def test_a_split_started_at_a_jaw_is_not_valid(y_mm, where):
+    out = _assess(_event([y_mm] * 5) + _split())
+    assert out["valid"] is False
+    assert f"near the {where}" in out["invalid_reason"]
+    assert out["initiation_offset_ratio"] == pytest.approx(0.8)
+
+
+@pytest.mark.parametrize(("ratio", "valid"), [(0.49, True), (0.51, False),
+                                              (-0.49, True), (-0.51, False)])
+def test_the_centre_band_is_half_the_radius(ratio, valid):
+    # 0.49 R and 0.51 R straddle the band's edge R / 2: a band of 0.4 or 0.6 R flips one
+    out = _assess(_event([ratio * R_MM] * 5) + _split())
+    assert out["valid"] is valid, out["invalid_reason"]
+
+
+def test_the_first_five_bonds_of_the_splitting_failure_locate_its_start():
+    # in breaking order: 2 bonds at the top jaw (48 mm), 3 near the centre (10 mm), then 10
+    # more at the jaw. The median of the first 5 is 10 mm (valid); of the first 3, 4 or 6 it
+    # is 48 or 29 mm, of the first 10 or 20 it is 48 mm (not valid): any other count fails
+    jaw, centre = 48.0, 10.0
+    out = _assess(_event([jaw] * 2 + [centre] * 3 + [jaw] * 10) + _split())
+    assert out["valid"] is True, out["invalid_reason"]
+    assert out["initiation_y_mm"] == centre
+
+
+def test_damage_before_the_maximum_does_not_decide_where_the_split_started():
+    # a crush at the bottom jaw half-way up the rise (bonds broken at 0.25 mm), then the split
+    # from the centre at the maximum: the crush is the first break, the start is the centre's
+    crush = [(0.0, -45.0, 0.25 + 1e-6 * k, 0) for k in range(8)]
+    out = _assess(crush + _event([2.0] * 5) + _split())
+    assert out["valid"] is True, out["invalid_reason"]
+    assert out["first_break_displacement_mm"] == 0.25
+    assert out["initiation_y_mm"] == 2.0
+
+
+@pytest.mark.parametrize(("slices", "valid"), [(range(8), True), (range(7), False)])
+def test_a_through_split_fills_eight_of_ten_slices_of_the_diameter(slices, valid):
+    # the start bonds sit at y = 1 mm (slice 5); the split's bonds fill the given slices
+    # (8 of 10 with slice 5 among them, or 7): coverage 0.7 or 0.9 flips one case, and 20
+    # slices halve the coverage of both
+    out = _assess(_event([1.0] * 5) + _split(slices=slices))
+    assert out["split_coverage"] == pytest.approx(len(slices) / 10)
+    assert out["valid"] is valid, out["invalid_reason"]
+    if not valid:
+        assert "no split along the loaded diameter" in out["invalid_reason"]
+
+
+@pytest.mark.parametrize(("x_ratio", "valid"), [(0.24, True), (0.26, False)])
+def test_the_split_counts_bonds_within_a_quarter_radius_of_the_loaded_diameter(x_ratio, valid):
+    # the start bonds break at x = 0 (they fill slice 5 only); the split runs at |x| = 0.24 R or
+    # 0.26 R: inside or outside the band |x| < R / 4
+    out = _assess(_event([1.0] * 5) + _split(x_mm=x_ratio * R_MM))
+    assert out["valid"] is valid, out["invalid_reason"]
+
+
+@pytest.mark.parametrize(("peak_index", "valid"), [(10, True), (9, False)])
+def test_a_maximum_in_the_first_ten_samples_is_no_test(peak_index, valid):
+    curve = _curve(peak_index)
+    at = (peak_index + 1.5) * SPACING_MM
+    split = [(0.0, -R_MM + (k + 0.5) * 10.0, at, 0) for k in range(10)]
+    out = _assess(_event([1.0] * 5, peak_index) + split, curve=curve)
+    assert out["valid"] is valid, out["invalid_reason"]
+    if not valid:
+        assert "first samples" in out["invalid_reason"]
+
+
+def test_a_drop_with_no_broken_bond_is_a_slip_not_a_split():
+    out = _assess(_split()[:0])
+    assert out["valid"] is False
+    assert "no bond broken" in out["invalid_reason"]
+
+
+@pytest.mark.parametrize(("status", "quasi_static", "words"),
+                         [("no_peak", True, "ended no_peak"), ("ok", False, "not quasi-static")])
+def test_a_run_that_did_not_split_or_was_not_quasi_static_is_not_valid(status, quasi_static,
+                                                                      words):
+    out = _assess(_event([1.0] * 5) + _split(), status=status, quasi_static=quasi_static)
+    assert out["valid"] is False and words in out["invalid_reason"]
