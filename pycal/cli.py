@@ -171,7 +171,12 @@ def cmd_optimize(args) -> int:
         raise StudyError(study.path, "target", "missing: optimize needs target.peak_load_kN "
                                                "and target.peak_displacement_mm")
     if args.fit:
-        fit, where = load_fit_json(Path(args.fit)), Path(args.fit).parent
+        fit = load_fit_json(args.fit)
+        given = Path(args.fit).resolve()     # /dev/stdin resolves to what it reads
+        # beside a fit file; a fit given as text, on stdin or from a device goes to the store
+        where = (given.parent if not args.fit.lstrip().startswith("{") and args.fit != "-"
+                 and given.is_file() and given.parent != Path("/dev")
+                 else _estimate_folder(fit, study))
     else:
         fit, source = _fit_for(study, None)
         where = source.parent
@@ -197,6 +202,14 @@ def cmd_optimize(args) -> int:
         print(estimate_markdown(est, x0, study.free()))
         print(f"tables: {out / 'estimate.md'}, {out / 'estimate.json'}")
     return 0
+
+
+def _estimate_folder(fit, study) -> Path:
+    """Where an estimate from a fit that is no file goes: the store, by the study's name and
+    the fit's hash."""
+    from .store import Store, state_hash
+
+    return Store().root / "estimates" / f"{study.name}-{state_hash(fit.as_json())[:10]}"
 
 
 def cmd_calibrate(args) -> int:
@@ -339,7 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_fit)
     p = sub.add_parser("optimize", help="constrained estimate from the fitted responses")
     p.add_argument("study")
-    p.add_argument("--fit", help="a fit.json to optimise on (no LAMMPS needed)")
+    p.add_argument("--fit", help="a fit.json to optimise on (no LAMMPS needed); '-' reads it "
+                                 "from stdin, and `pycal fit --json`'s line is taken as it is")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_optimize)
     return parser

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -271,16 +272,23 @@ def write_fit(fit: Fit, parameters: list[str], folder: Path) -> dict:
     return {"json": folder / "fit.json", "markdown": folder / "fit.md", "plot": folder / "fit.png"}
 
 
-def load_fit_json(path: Path) -> Fit:
-    path = Path(path)
+def load_fit_json(source: str | Path) -> Fit:
+    """A fit from `pycal fit`'s JSON: a file's path, `-` for standard input, or the JSON text
+    itself (the line `pycal fit --json` prints)."""
+    text_given = isinstance(source, str) and source.lstrip().startswith("{")
+    path = "--fit" if text_given else ("stdin" if str(source) == "-" else Path(source))
     try:
-        data = json.loads(path.read_text())
+        text = (source if text_given else sys.stdin.read() if path == "stdin"
+                else path.read_text())
+        data = json.loads(text)
         return Fit(x0=data["x0"], coefficients=data["coefficients"],
                    slopes=data.get("slopes_fitted", data["coefficients"]), r2=data["r2"],
                    intercepts=data["intercepts"], at_x0=data.get("at_x0", {}),
                    threshold=data.get("r2_threshold", 0.7), slope_se=data.get("slope_se", {}),
                    at_x0_se=data.get("at_x0_se", {}))
-    except FileNotFoundError:
-        raise StudyError(path, "file", "does not exist") from None
+    except (FileNotFoundError, IsADirectoryError, OSError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise StudyError(path, "file", "does not exist") from None
+        raise StudyError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
     except (json.JSONDecodeError, KeyError, TypeError) as exc:
         raise StudyError(path, "fit", f"not a pycal fit JSON ({exc})") from None

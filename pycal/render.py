@@ -219,23 +219,52 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "max_over_diameter": MAX_DISPLACEMENT_OVER_DIAMETER,
         "diameter_m": 2 * disc_r,
     }
-    ctx.update(data_tables(packing, type_of))
+    ctx["bond_type_of"] = type_of      # the data file's tables are made only when rendered
     return ctx
 
 
-def write_deck(folder: Path, deck_template: str, ctx: dict) -> None:
-    """The deck, its data file and its bond-coefficient file, rendered from `ctx`."""
+def write_deck(folder: Path, deck_template: str, ctx: dict, static_key=None,
+               tables=None) -> None:
+    """The deck, its data file and its bond-coefficient file, rendered from `ctx` (plus
+    `tables()`, the data file's rows, when those are rendered). The last two depend on the
+    packing alone: with a `static_key` (see render_deck) they are rendered once per process
+    and reused at every other state point of that packing."""
     env = environment()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / ctx["deck_name"]).write_text(env.get_template(deck_template).render(ctx))
-    (folder / ctx["data_file"]).write_text(env.get_template("specimen.data.j2").render(ctx))
-    (folder / ctx["bond_file"]).write_text(env.get_template("bond_coeffs.lmp.j2").render(ctx))
+    static = _STATIC.get(static_key) if static_key else None
+    if static is None:
+        full = {**ctx, **(tables() if tables else {})}
+        static = tuple(env.get_template(name).render(full)
+                       for name in ("specimen.data.j2", "bond_coeffs.lmp.j2"))
+        if static_key:
+            if len(_STATIC) >= STATIC_CACHE_SIZE:
+                _STATIC.pop(next(iter(_STATIC)))          # the oldest packing goes
+            _STATIC[static_key] = static
+    (folder / ctx["data_file"]).write_text(static[0])
+    (folder / ctx["bond_file"]).write_text(static[1])
+
+
+# a packing's data and bond files, rendered: (packing digest, context that reaches them) -> text
+_STATIC: dict = {}
+STATIC_CACHE_SIZE = 64          # packings (about 0.7 MB each on C35)
+
+
+def packing_digest(packing: Packing) -> str:
+    """The packing's own content (a mirrored or hand-made packing is another one)."""
+    h = hashlib.sha256()
+    for a in (packing.x_m, packing.r_m, packing.bonds):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 
 def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     """Write `in.brazilian`, `specimen.data` and `bonds.lmp` into `folder`; return the
     context used."""
     ctx = deck_context(study, packing)
-    write_deck(folder, "in.brazilian.j2", ctx)
+    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
+           template_hash(), __version__)
+    write_deck(folder, "in.brazilian.j2", ctx, static_key=key,
+               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
     return ctx

@@ -133,23 +133,42 @@ def read_curve(folder: Path) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(-1, len(CURVE_COLUMNS))
 
 
+TIMING_SECTIONS = ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other")
+
+
 def _log_facts(folder: Path) -> dict:
-    text = (folder / "log.lammps").read_text(errors="replace") if (
-        folder / "log.lammps").exists() else ""
-    facts = {"steps": 0, "timeout": "Wall time limit reached" in text}
-    dt = re.findall(r"^timestep\s+([\d.eE+-]+)\s*$", text, re.M)
-    if dt:
-        facts["timestep_s"] = float(dt[-1])
-    loading = re.findall(r"^pycal: platen_speed_m_s (\S+) max_disp_mm (\S+)", text, re.M)
-    if loading:
-        facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(float, loading[-1])
-    loops = re.findall(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", text)
-    if loops:
-        facts["loop_s"], facts["steps"] = float(loops[-1][0]), int(loops[-1][1])
-    for section in ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other"):
-        m = re.findall(rf"^{section}\s*\|\s*[\d.eE+-]+\s*\|\s*([\d.eE+-]+)", text, re.M)
-        if m:
-            facts[f"time_{section.lower()}_s"] = float(m[-1])
+    """Timestep, loading, steps and the timing breakdown from log.lammps (one pass; the last
+    occurrence of each wins)."""
+    path = folder / "log.lammps"
+    facts = {"steps": 0, "timeout": False}
+    if not path.exists():
+        return facts
+    with open(path, errors="replace") as fh:
+        for line in fh:
+            if line.startswith("timestep"):
+                parts = line.split()
+                if len(parts) == 2:
+                    try:
+                        facts["timestep_s"] = float(parts[1])
+                    except ValueError:
+                        pass
+            elif line.startswith("pycal: platen_speed_m_s"):
+                m = re.match(r"pycal: platen_speed_m_s (\S+) max_disp_mm (\S+)", line)
+                if m:
+                    facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(
+                        float, m.groups())
+            elif line.startswith("Loop time of"):
+                m = re.match(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", line)
+                if m:
+                    facts["loop_s"], facts["steps"] = float(m.group(1)), int(m.group(2))
+            elif "Wall time limit reached" in line:
+                facts["timeout"] = True
+            elif line.split("|")[0].strip() in TIMING_SECTIONS and line.count("|") >= 2:
+                try:
+                    facts[f"time_{line.split('|')[0].strip().lower()}_s"] = float(
+                        line.split("|")[2])
+                except ValueError:
+                    pass
     return facts
 
 

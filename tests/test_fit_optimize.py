@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -151,7 +154,7 @@ def _write_paper_study(tmp_path, constraint="tau_c - sigma_c >= 100", load=27.29
     return study, results
 
 
-def test_cli_fit_and_optimize_without_lammps(tmp_path):
+def test_cli_fit_and_optimize_without_lammps(tmp_path, store_root):
     study, results = _write_paper_study(tmp_path)
     proc = pycal("fit", study, "--results", results, "--json")
     assert proc.returncode == 0, proc.stderr
@@ -170,6 +173,20 @@ def test_cli_fit_and_optimize_without_lammps(tmp_path):
     assert est["unique"] is False
     assert est["predicted"]["peak_load_kN"] == pytest.approx(27.29, rel=1e-6)
     assert set(est["estimate"]) == set(PARAMETERS)
+    # the printed line itself, and `-` with the line on stdin, give the same estimate; their
+    # outputs go to the store, not beside a file that is not there
+    fit_line = (tmp_path / "printed.json").read_text()
+    proc_line = proc.stdout.splitlines()[-1].split('"outputs"')[0]
+    as_text = pycal("optimize", study, "--fit", fit_line, "--json")
+    assert as_text.returncode == 0, as_text.stderr
+    from_stdin = subprocess.run([sys.executable, "-m", "pycal.cli", "optimize", str(study),
+                                 "--fit", "-", "--json"], input=fit_line, capture_output=True,
+                                text=True, env=os.environ.copy(), timeout=120)
+    assert from_stdin.returncode == 0, from_stdin.stderr
+    for out in (as_text, from_stdin):
+        line = out.stdout.splitlines()[-1]
+        assert line.split('"outputs"')[0] == proc_line
+        assert "/estimates/" in json.loads(line)["outputs"]
 
 
 @pytest.mark.parametrize("constraint, load, fault", [

@@ -7,11 +7,19 @@ import re
 import jinja2
 import pytest
 
-from pycal.render import DATA_NAME, DECK_NAME, deck_context, environment, num, render_deck
+from pycal.render import (
+    BONDS_NAME,
+    DATA_NAME,
+    DECK_NAME,
+    deck_context,
+    environment,
+    num,
+    render_deck,
+)
 from pycal.specimen import load_packing
 from pycal.study import load_study
 
-from .conftest import C35, SMALL
+from .conftest import SMALL
 
 
 def test_render_is_deterministic(small_study, store, tmp_path):
@@ -22,11 +30,14 @@ def test_render_is_deterministic(small_study, store, tmp_path):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
-@pytest.mark.parametrize("study_path", [SMALL, C35], ids=["small", "c35"])
+DECKS = sorted((SMALL.parent.parent).glob("*/study.yaml"))
+
+
+@pytest.mark.parametrize("study_path", DECKS, ids=[p.parent.name for p in DECKS])
 def test_checked_in_deck_matches_fresh_render(study_path, store, tmp_path):
     study = load_study(study_path)
     render_deck(study, load_packing(study.specimen, store.root), tmp_path)
-    for name in (DECK_NAME, DATA_NAME):
+    for name in (DECK_NAME, DATA_NAME, BONDS_NAME):
         shipped = (study_path.parent / name).read_text()
         assert shipped == (tmp_path / name).read_text(), (
             f"{study_path.parent / name} is stale: re-render with "
