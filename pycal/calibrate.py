@@ -146,7 +146,8 @@ class Calibration:
         self.history: list[Step] = []
         self._best: Step | None = None     # set by run()
         self.fits = []
-        self.runs = 0
+        self.runs = 0            # LAMMPS runs this calibration started
+        self.used: set = set()   # every run it read (started now or found in the store)
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
         self.notes: list[str] = []
 
@@ -156,6 +157,7 @@ class Calibration:
                               workers=self.workers, scheduler=self.scheduler, progress=False,
                               count=count, offset=offset)
         self.runs += result["runs"]
+        self.used.update(m["run_dir"] for m in result["members"] if m.get("run_dir"))
         step = Step(kind, dict(x), result, _errors(result, self.target))
         self.history.append(step)
         return step
@@ -189,6 +191,7 @@ class Calibration:
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
         self.runs += sum(r["runs"] for r in results)
+        self.used.update(m["run_dir"] for r in results for m in r["members"] if m.get("run_dir"))
         rows = _usable(table_rows(points, results))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
@@ -319,7 +322,7 @@ class Calibration:
             "estimate": best.x,
             "verified": _public(best.result),
             "error_percent": best.error_percent(),
-            "iterations": done, "runs": self.runs,
+            "iterations": done, "runs": self.runs, "runs_used": len(self.used),
             "wall_s": round(time.perf_counter() - start, 2),
             "converged": self.matches(best),
             "stopped_by": {r: b["by"] for r, b in self.bounds(best).items()},
@@ -365,6 +368,13 @@ class Calibration:
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
             abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in RESPONSES))
         return out
+
+
+def runs_text(summary: dict) -> str:
+    """'163 LAMMPS runs', or '163 LAMMPS runs (160 from the store)' when some were stored."""
+    used, started = max(summary["runs_used"], summary["runs"]), summary["runs"]
+    return f"{used} LAMMPS runs" + (f" ({used - started} from the store)" if used > started
+                                    else "")
 
 
 def validity_warning(valid_fraction: float | None, packings: int) -> str | None:

@@ -100,13 +100,13 @@ def cmd_render(args) -> int:
     if out.exists() and not out.is_dir():
         raise StudyError("-o", str(out), "exists and is not a folder")
     packing = load_packing(study.specimen, Store().root)
-    from .lammps_env import lmp_executable
+    from .lammps_env import lmp_command
     from .render import BONDS_NAME, DATA_NAME, DECK_NAME
 
     render_deck(study, packing, out)
     print(f"wrote {out / DECK_NAME}, {out / DATA_NAME} and {out / BONDS_NAME} "
           f"({packing.particles} particles, {len(packing.bonds)} bonds); "
-          f"run with: cd {out} && {lmp_executable()} -in {DECK_NAME}")
+          f"run with: cd {out} && {lmp_command()} -in {DECK_NAME}")
     return 0
 
 
@@ -213,7 +213,7 @@ def _estimate_folder(fit, study) -> Path:
 
 
 def cmd_calibrate(args) -> int:
-    from .calibrate import Calibration
+    from .calibrate import Calibration, runs_text
     from .report import write_report
     from .run import run_state
     from .store import Store, state_hash
@@ -247,7 +247,7 @@ def cmd_calibrate(args) -> int:
                   f"(one packing) {v['peak_load_kN']:.4g} kN at "
                   f"{v['peak_displacement_mm']:.4g} mm")
         print(f"verified {spread}; errors load {e['load']:.2f} %, "
-              f"displacement {e['displacement']:.2f} %; {summary['runs']} LAMMPS runs, "
+              f"displacement {e['displacement']:.2f} %; {runs_text(summary)}, "
               f"{summary['iterations']} iterations, {summary['wall_s']:.0f} s")
         print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}): "
               f"{_num(h['peak_load_kN'])} +- {_num(h['peak_load_se_kN'])} kN at "
@@ -299,6 +299,18 @@ def _count_arg(minimum: int):
     return parse
 
 
+def _add_scheduler(p) -> None:
+    p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+    p.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S",
+                   help="give up on an unreachable scheduler after S seconds (default 10)")
+
+
+def _reach_scheduler(args) -> None:
+    if getattr(args, "scheduler", None):
+        from .sweep import check_scheduler
+        check_scheduler(args.scheduler, args.scheduler_timeout)
+
+
 class _Parser(argparse.ArgumentParser):
     """Bad command-line input is one line on stderr and exit 2, like a bad study."""
 
@@ -318,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
     p.add_argument("--workers", type=_count_arg(1), default=None,
                    help="parallel runs of an ensemble's packings (default: one per core)")
-    p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+    _add_scheduler(p)
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("render", help="write a deck runnable with `lmp -in in.brazilian`")
     p.add_argument("study")
@@ -332,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("study")
         p.add_argument("--workers", type=_count_arg(1), default=None,
                        help="local parallel runs (default: one per core)")
-        p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+        _add_scheduler(p)
         if name == "calibrate":
             p.add_argument("--iterations", type=_count_arg(0), default=None,
                            help="iterations after the first estimate (default: study's)")
@@ -363,6 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _reach_scheduler(args)
         return args.func(args)
     except StudyError as exc:
         print(f"pycal: {exc}", file=sys.stderr)

@@ -87,3 +87,14 @@ def lmp_executable() -> str:
     lammps = lammps_module()
     exe = os.path.join(os.path.dirname(lammps.__file__), "lmp")
     return exe if os.path.exists(exe) else (shutil.which("lmp") or "lmp")
+
+
+def lmp_command() -> str:
+    """What a user types to run a deck: the wheel's `lmp` script beside this Python (it finds
+    mpich's libmpi itself; the bare binary of lmp_executable needs it on the loader path)."""
+    import shutil
+    import sys
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / "lmp"
+    return str(script) if script.exists() else (shutil.which("lmp") or lmp_executable())

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .calibrate import runs_text
 from .fit import RESPONSES, fit_markdown, plot_fit
 from .optimize import misfit
 from .specimen import load_packing
@@ -241,7 +242,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
              f"bound held: load by the {summary['stopped_by']['peak_load_kN']}, displacement "
              f"by the {summary['stopped_by']['peak_displacement_mm']}), after "
-             f"{summary['iterations']} iteration(s) and {summary['runs']} LAMMPS runs "
+             f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
              f"({summary['wall_s']:.0f} s wall).", "",
              "## Estimate (the Table 4 analogue)", "",
              "| parameter | unit | initial X0 | after jump | estimate | 95 % interval |",

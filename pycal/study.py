@@ -241,7 +241,6 @@ _SECTION_RULES = {
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
                     "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),
                     "tau_c": dict(positive=True)}
-WORD_FIELDS = {"loading.platens"}
 _TOP_KEYS = {"name", "specimen", "loading", "numerics", "initial", "steps", "fixed",
              "constraints", "target", "calibration"}
 
@@ -487,51 +486,86 @@ def _calibration(file, raw) -> Calibration:
     return Calibration(**out)
 
 
+# --set NAME=VALUE reaches every scalar field of the study by its dotted path (a bare
+# microparameter is initial.NAME); these take text, calibration.require_valid true or false,
+# the rest numbers
+WORD_FIELDS = {"name", "loading.platens", "calibration.objective", "target.displacement",
+               "target.curve"}
+FLAG_FIELDS = {"calibration.require_valid"}
+_TARGET_KEYS = ("peak_load_kN", "peak_displacement_mm", "peak_load_sd_kN",
+                "peak_displacement_sd_mm", "displacement", "curve")
+
+
+def _settable(section: str) -> tuple:
+    """The keys `--set SECTION.KEY` may name."""
+    if section in _SECTION_RULES:
+        return tuple(k for k in _SECTION_RULES[section][1] if k != "strip")
+    if section in ("initial", "steps", "fixed"):
+        return PARAMETERS
+    if section == "target":
+        return _TARGET_KEYS
+    if section == "calibration":
+        return tuple(f.name for f in fields(Calibration))
+    if section == "loading.strip":
+        return tuple(f.name for f in fields(Strip))
+    return ()
+
+
+def _override_value(name: str, text: str):
+    if name in FLAG_FIELDS:
+        if text.lower() not in ("true", "false"):
+            raise StudyError(f"--set {name}={text}", name, "must be true or false")
+        return text.lower() == "true"
+    try:
+        value = float(text)
+    except ValueError:
+        if name not in WORD_FIELDS:
+            raise StudyError(f"--set {name}={text}", name,
+                             f"value must be a number, got {text!r}") from None
+        return text                 # validated with the section, like the file's own value
+    if not math.isfinite(value):
+        raise StudyError(f"--set {name}={text}", name, f"value must be finite, got {text!r}")
+    return text if name in WORD_FIELDS else value
+
+
 def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
-    """`--set NAME=VALUE`: a microparameter by bare name, any numeric study field by its
-    dotted path (`loading.platen_speed_m_s=0.1`)."""
+    """`--set NAME=VALUE`: a microparameter by bare name, any other scalar field of the study
+    by its dotted path (`loading.strip.width_mm=35`, `target.peak_load_kN=20`,
+    `calibration.tolerance_percent=5`, `steps.E_c=1`)."""
     raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in raw.items()}
     for item in overrides:
         if "=" not in item:
             raise StudyError("--set", item, "must be NAME=VALUE")
         name, text = (s.strip() for s in item.split("=", 1))
-        try:
-            value = float(text)
-        except ValueError:
-            if name not in WORD_FIELDS:
-                raise StudyError("--set", name, f"value must be a number, got {text!r}") from None
-            value = text            # validated with the section, like the file's own value
-        if isinstance(value, float) and not math.isfinite(value):
-            raise StudyError("--set", name, f"value must be finite, got {text!r}")
-        if name in PARAMETERS:
-            section, key = "initial", name
-        elif name.startswith("loading.strip."):       # a field of the nested strip
-            key = name.split(".", 2)[2]
-            loading = raw.setdefault("loading", {})
-            if not isinstance(loading, dict):
-                loading = raw["loading"] = {}
-            strip = loading.get("strip")
-            loading["strip"] = {**(strip if isinstance(strip, dict) else {}), key: value}
+        name = f"initial.{name}" if name in PARAMETERS else name
+        if name == "name":
+            raw["name"] = text
             continue
-        elif "." in name and name.split(".", 1)[0] in _SECTION_RULES:
-            section, key = name.split(".", 1)
-            if key not in _SECTION_RULES[section][1] or key == "strip":
-                raise StudyError("--set", name, f"unknown field; known in {section}: "
-                                                f"{', '.join(_SECTION_RULES[section][1])}")
-        else:
-            raise StudyError("--set", name, "unknown name; use a microparameter "
-                                            f"({', '.join(PARAMETERS)}) or a dotted numeric "
-                                            "field such as loading.platen_speed_m_s")
-        raw.setdefault(section, {})
-        if not isinstance(raw[section], dict):
-            raw[section] = {}
-        raw[section][key] = value
+        section, _, key = name.rpartition(".")
+        if key not in _settable(section):
+            known = ", ".join(f"{section}.{k}" for k in _settable(section)) or (
+                "a microparameter (" + ", ".join(PARAMETERS) + ") or a dotted field such as "
+                "loading.platen_speed_m_s, target.peak_load_kN, calibration.tolerance_percent")
+            raise StudyError(f"--set {item}", name, f"unknown name; known: {known}")
+        value = _override_value(name, text)
+        node = raw
+        for part in section.split("."):          # loading.strip is a mapping in a mapping
+            if not isinstance(node.get(part), dict):
+                node[part] = {}
+            else:
+                node[part] = dict(node[part])
+            node = node[part]
+        node[key] = value
     return raw
 
 
 def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
     """Read and validate a study file; raise StudyError on the first fault."""
     path = Path(path)
+    if path.is_dir():            # a study's folder (decks/c35) stands for its study.yaml
+        if not (path / "study.yaml").is_file():
+            raise StudyError(path, "file", "is a folder without a study.yaml")
+        path = path / "study.yaml"
     if not path.is_file():
         raise StudyError(path, "file", "does not exist")
     try:
@@ -553,8 +587,8 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
     except StudyError as exc:       # a fault in a --set value is the command line's, not the file's
         for item in overrides or []:
             key = _override_key(item.split("=", 1)[0].strip())
-            if exc.key == key or (key.startswith("loading.strip.")
-                                  and exc.key.startswith("loading.strip")):
+            if exc.key == key or exc.key.startswith(key.rpartition(".")[0] + ".") and (
+                    key.startswith("loading.strip.") or key.startswith("target.")):
                 raise StudyError(f"--set {item}", exc.key, exc.message) from None
         raise
 

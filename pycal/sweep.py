@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
@@ -48,6 +49,18 @@ def check_design(study: Study, points: list[dict]) -> None:
                                  f"the physical range of {p}: use a smaller step")
 
 
+def check_scheduler(address: str, timeout_s: float) -> None:
+    """Refuse, in one line, a Dask scheduler that cannot be reached within `timeout_s`."""
+    from dask.distributed import Client
+
+    try:
+        Client(address, timeout=f"{timeout_s}s").close()
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise RuntimeError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
+                           f"({type(exc).__name__}); start it (dask scheduler) or drop "
+                           "--scheduler to run on this machine's cores") from None
+
+
 def run_one(study: Study, store_root: str) -> dict:
     """One run (a picklable task for Dask)."""
     return run_study(study, Store(store_root))
@@ -60,7 +73,9 @@ def run_studies(studies: list[Study], store: Store, *, workers: int | None = Non
     for spec in {s.specimen for s in studies}:     # build each packing once, before the pool
         load_packing(spec, store.root)
     results: list[dict | None] = [None] * len(studies)
-    bar = tqdm(total=len(studies), desc=label, unit="run", disable=not progress, leave=False)
+    # a progress bar on a terminal only: piped or logged output stays free of its redraws
+    bar = tqdm(total=len(studies), desc=label, unit="run", leave=False,
+               disable=not progress or not sys.stderr.isatty())
     root = str(store.root)
     if scheduler:
         from dask.distributed import Client

@@ -221,3 +221,15 @@ def test_limits_do_not_change_the_key(small_study, limit_field):
     bigger = replace(small_study, numerics=replace(small_study.numerics, **{
         limit_field: getattr(small_study.numerics, limit_field) * 2}))
     assert run_key(bigger) == run_key(small_study)
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_1(store_root):
+    # nothing listens on loopback port 1: refused at once, or given up after the 2 s asked for
+    import time
+
+    start = time.perf_counter()
+    proc = pycal("sweep", SMALL, "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "2")
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in lines[0]
+    assert time.perf_counter() - start < 20       # not Dask's own 30 s wait, nor a traceback

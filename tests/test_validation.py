@@ -145,6 +145,8 @@ def test_malformed_yaml(tmp_path, store_root):
 
 def test_missing_study_file(tmp_path, store_root):
     _refused(store_root, ["run", tmp_path / "nope" / "study.yaml"], "does not exist")
+    (tmp_path / "empty").mkdir()
+    _refused(store_root, ["run", tmp_path / "empty"], "folder without a study.yaml")
 
 
 def test_target_missing_for_optimize(tmp_path, store_root):
@@ -157,7 +159,12 @@ def test_target_missing_for_optimize(tmp_path, store_root):
     ("sigam_c=30", "sigam_c", "unknown name"),
     ("sigma_c=thirty", "sigma_c", "number"),
     ("sigma_c=nan", "sigma_c", "finite"),
-    ("loading.speed=1", "loading.speed", "unknown field"),
+    ("loading.speed=1", "loading.speed", "unknown name"),
+    ("target.peak_load=20", "target.peak_load", "unknown name"),
+    ("calibration.require_valid=maybe", "calibration.require_valid", "true or false"),
+    ("E_c=-1", "initial.E_c", "positive"),
+    ("calibration.iterations=-1", "calibration.iterations", "at least 0"),
+    ("name=x;y", "name", "characters"),
     ("sigma_c", "sigma_c", "NAME=VALUE"),
     ("loading.strip.width_mm=40", "loading.strip.thickness_mm", "missing"),
 ])
@@ -270,3 +277,23 @@ def test_a_study_name_that_reaches_the_deck_executes_nothing(tmp_path, store_roo
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stdout[-2000:]
     assert not list(out.glob("canary*")) and not list(tmp_path.glob("canary*"))
+
+
+def test_set_reaches_every_section_by_its_dotted_path():
+    from pycal.study import load_study
+
+    study = load_study(SMALL.parent, [       # a study's folder stands for its study.yaml
+        "E_c=7.5", "initial.sigma_c=31", "steps.E_c=1", "steps.mu=0.1", "fixed.mu=1.2",
+        "target.peak_load_kN=20", "target.peak_displacement_mm=0.2", "target.displacement=platens",
+        "calibration.tolerance_percent=5", "calibration.require_valid=true",
+        "calibration.objective=paper", "loading.platens=flat", "loading.strip.thickness_mm=1",
+        "loading.strip.width_mm=10", "loading.strip.modulus_GPa=0.3", "specimen.ensemble=3",
+        "numerics.output_every=50", "name=renamed"])
+    assert study.path == SMALL and study.name == "renamed"
+    assert (study.initial.E_c, study.initial.sigma_c) == (7.5, 31.0)
+    assert study.steps == {"E_c": 1.0, "mu": 0.1} and study.fixed == {"mu": 1.2}
+    assert (study.target.peak_load_kN, study.target.displacement) == (20.0, "platens")
+    assert study.calibration.tolerance_percent == 5.0 and study.calibration.require_valid
+    assert study.calibration.objective == "paper" and study.loading.platens == "flat"
+    assert study.loading.strip.width_mm == 10.0 and study.specimen.ensemble == 3
+    assert study.numerics.output_every == 50
