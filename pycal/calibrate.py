@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ensemble import run_ensemble
+from .ensemble import run_ensemble, valid_count
 from .fit import RESPONSE_SE, RESPONSES, fit_table, stiffness_slopes
 from .optimize import Z95, LinearModel, misfit, solve, uncertainty, with_stiffness
 from .run import initial_slope_kN_per_mm
@@ -381,7 +381,7 @@ def validity_warning(valid_fraction: float | None, packings: int) -> str | None:
     """The warning for an estimate whose packings are too seldom valid tests (None if not)."""
     if valid_fraction is None or valid_fraction >= VALID_FRACTION_REQUIRED:
         return None
-    valid = round(valid_fraction * packings)
+    valid = valid_count(valid_fraction, packings)
     return (f"only {valid} of {packings} packing(s) at the estimate are valid tests (a "
             f"calibration of valid tests needs {VALID_FRACTION_REQUIRED:.0%}): the splitting "
             "load there is not the material's tensile strength; see the report")

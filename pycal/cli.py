@@ -13,8 +13,9 @@ from .study import PARAMETERS, StudyError, load_study
 
 def _add_set(p):
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a microparameter (E_c=7.5) or a numeric study field "
-                        "(loading.platen_speed_m_s=0.1)")
+                   help="override a microparameter (E_c=7.5) or any other scalar field of "
+                        "the study by its dotted path (loading.strip.width_mm=35, "
+                        "target.peak_load_kN=20, calibration.tolerance_percent=5)")
 
 
 def _print_json(obj) -> None:
@@ -271,7 +272,9 @@ def cmd_calibrate(args) -> int:
 
 
 def _count(fraction, n: int) -> str:
-    return "-" if fraction is None else f"{round(fraction * n)} of {n}"
+    from .ensemble import valid_count
+
+    return "-" if fraction is None else f"{valid_count(fraction, n)} of {n}"
 
 
 def cmd_bench(args) -> int:

@@ -50,6 +50,11 @@ def mean_se(values) -> tuple[float | None, float | None]:
     return float(np.mean(v)), se
 
 
+def valid_count(fraction: float | None, packings: int) -> int | None:
+    """How many of `packings` were valid tests, from their valid fraction."""
+    return None if fraction is None else round(fraction * packings)
+
+
 def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> dict:
     """The ensemble result from its members' results (in seed order)."""
     statuses = [r["status"] for r in results]

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .calibrate import runs_text
+from .ensemble import valid_count
 from .fit import RESPONSES, fit_markdown, plot_fit
 from .optimize import misfit
 from .specimen import load_packing
@@ -370,4 +371,4 @@ def _fraction(result: dict) -> str:
     """A state point's valid tests as 'k/n' (its ensemble's valid fraction)."""
     n = len(result.get("seeds") or [1])
     f = result.get("valid_fraction")
-    return "-" if f is None else f"{round(f * n)}/{n}"
+    return "-" if f is None else f"{valid_count(f, n)}/{n}"

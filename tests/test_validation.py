@@ -297,3 +297,22 @@ def test_set_reaches_every_section_by_its_dotted_path():
     assert study.calibration.objective == "paper" and study.loading.platens == "flat"
     assert study.loading.strip.width_mm == 10.0 and study.specimen.ensemble == 3
     assert study.numerics.output_every == 50
+
+
+@pytest.mark.parametrize("args, words", [
+    (["calibrate", SMALL, "--iterations", "-1"], ["--iterations", "at least 0"]),
+    (["run", SMALL, "--workers", "0"], ["--workers", "at least 1"]),
+    (["run", SMALL, "--workers", "two"], ["--workers", "whole number"]),
+])
+def test_bad_command_line_arguments_are_one_line_and_exit_2(store_root, args, words):
+    _refused(store_root, args, *words)
+
+
+def test_version_and_a_run_that_did_not_peak(store_root):
+    version = pycal("--version")
+    assert version.returncode == 0 and version.stdout.startswith("pycal ")
+    # the displacement limit comes long before the peak (0.15 mm): a run that did not peak is
+    # not "done", so exit 1, with the reason and the status on stderr
+    proc = pycal("run", SMALL, "--set", "loading.max_displacement_mm=0.02")
+    assert proc.returncode == 1
+    assert "status no_peak" in proc.stdout and "the run ended no_peak" in proc.stderr
