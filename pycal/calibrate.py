@@ -156,11 +156,15 @@ class Calibration:
         result = run_ensemble(self.study.with_microparameters(**x), self.store,
                               workers=self.workers, scheduler=self.scheduler, progress=False,
                               count=count, offset=offset)
-        self.runs += result["runs"]
-        self.used.update(m["run_dir"] for m in result["members"] if m.get("run_dir"))
+        self._count_runs([result])
         step = Step(kind, dict(x), result, _errors(result, self.target))
         self.history.append(step)
         return step
+
+    def _count_runs(self, results: list[dict]) -> None:
+        """Ensemble results' runs: those started now, and every member run read."""
+        self.runs += sum(r["runs"] for r in results)
+        self.used.update(m["run_dir"] for r in results for m in r["members"] if m.get("run_dir"))
 
     def bounds(self, step: Step) -> dict:
         """Per response, the distance from the target that counts as a match (same units): the
@@ -190,8 +194,7 @@ class Calibration:
         results = run_points(self.study, points, self.store, workers=self.workers,
                              scheduler=self.scheduler, progress=self.progress,
                              label="calibration sweep")
-        self.runs += sum(r["runs"] for r in results)
-        self.used.update(m["run_dir"] for r in results for m in r["members"] if m.get("run_dir"))
+        self._count_runs(results)
         rows = _usable(table_rows(points, results))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)

@@ -90,7 +90,8 @@ def _num(v) -> str:
 
 
 def cmd_render(args) -> int:
-    from .render import render_deck
+    from .lammps_env import lmp_command
+    from .render import BONDS_NAME, DATA_NAME, DECK_NAME, render_deck
     from .run import check_runnable
     from .specimen import load_packing
     from .store import Store
@@ -101,9 +102,6 @@ def cmd_render(args) -> int:
     if out.exists() and not out.is_dir():
         raise StudyError("-o", str(out), "exists and is not a folder")
     packing = load_packing(study.specimen, Store().root)
-    from .lammps_env import lmp_command
-    from .render import BONDS_NAME, DATA_NAME, DECK_NAME
-
     render_deck(study, packing, out)
     print(f"wrote {out / DECK_NAME}, {out / DATA_NAME} and {out / BONDS_NAME} "
           f"({packing.particles} particles, {len(packing.bonds)} bonds); "

@@ -286,7 +286,7 @@ def load_fit_json(source: str | Path) -> Fit:
                    intercepts=data["intercepts"], at_x0=data.get("at_x0", {}),
                    threshold=data.get("r2_threshold", 0.7), slope_se=data.get("slope_se", {}),
                    at_x0_se=data.get("at_x0_se", {}))
-    except (FileNotFoundError, IsADirectoryError, OSError) as exc:
+    except OSError as exc:        # a missing file, a folder, a device that cannot be read
         if isinstance(exc, FileNotFoundError):
             raise StudyError(path, "file", "does not exist") from None
         raise StudyError(path, "file", f"cannot be read ({exc.strerror or exc})") from None

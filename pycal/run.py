@@ -163,12 +163,13 @@ def _log_facts(folder: Path) -> dict:
                     facts["loop_s"], facts["steps"] = float(m.group(1)), int(m.group(2))
             elif "Wall time limit reached" in line:
                 facts["timeout"] = True
-            elif line.split("|")[0].strip() in TIMING_SECTIONS and line.count("|") >= 2:
-                try:
-                    facts[f"time_{line.split('|')[0].strip().lower()}_s"] = float(
-                        line.split("|")[2])
-                except ValueError:
-                    pass
+            elif "|" in line:          # the timing table: section | min | avg | max | ...
+                cells = [c.strip() for c in line.split("|")]
+                if cells[0] in TIMING_SECTIONS and len(cells) > 2:
+                    try:
+                        facts[f"time_{cells[0].lower()}_s"] = float(cells[2])
+                    except ValueError:
+                        pass
     return facts
 
 

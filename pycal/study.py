@@ -427,8 +427,7 @@ def _target(file, raw, folder: Path) -> Target | None:
     if raw is None:
         return None
     raw = _mapping(file, "target", raw)
-    known = {"peak_load_kN", "peak_displacement_mm", "curve", "error_displacements_mm",
-             "peak_load_sd_kN", "peak_displacement_sd_mm", "displacement"}
+    known = {*_TARGET_KEYS, "error_displacements_mm"}
     for key in raw:
         if key not in known:
             raise StudyError(file, f"target.{key}", f"unknown key; known: {', '.join(known)}")
@@ -537,7 +536,7 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
         if "=" not in item:
             raise StudyError("--set", item, "must be NAME=VALUE")
         name, text = (s.strip() for s in item.split("=", 1))
-        name = f"initial.{name}" if name in PARAMETERS else name
+        name = _override_key(name)
         if name == "name":
             raw["name"] = text
             continue
@@ -587,8 +586,11 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
     except StudyError as exc:       # a fault in a --set value is the command line's, not the file's
         for item in overrides or []:
             key = _override_key(item.split("=", 1)[0].strip())
-            if exc.key == key or exc.key.startswith(key.rpartition(".")[0] + ".") and (
-                    key.startswith("loading.strip.") or key.startswith("target.")):
+            # the strip and the target are validated whole: a --set of one field can make
+            # another field of the same mapping fail (a strip with no thickness)
+            parent = key.rpartition(".")[0]
+            whole = parent in ("loading.strip", "target") and exc.key.startswith(parent + ".")
+            if exc.key == key or whole:
                 raise StudyError(f"--set {item}", exc.key, exc.message) from None
         raise
 
