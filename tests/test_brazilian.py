@@ -18,7 +18,7 @@ from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study
 
-from .conftest import SMALL, pycal
+from .conftest import C35, SMALL, pycal
 
 
 def _curve(result) -> np.ndarray:
@@ -281,3 +281,28 @@ def test_a_strip_deck_runs_with_plain_lammps_and_its_modulus_is_live(store_root,
         # measured 0.944 of the law at 0.27 GPa and 0.850 at 2.7 GPa (the law treats the
         # contact as continuous; a disc surface is a few grains): within 20 % below, 5 % above
         assert 0.8 < (curve[peak, 0] - curve[peak, 5]) / law < 1.05, (modulus, law)
+
+
+def test_strip_indentation_takes_the_branch_the_contact_width_says():
+    """The Winkler law of the loading rate, on constructed loads: the disc's arc (R_eff = R Rj /
+    (Rj - R) = 0.15 m for C35's 1.5 R jaws) in a layer of k = (1 - porosity) E_s t / h. The
+    contact's half-width sqrt(2 R delta) reaches w / 2 at delta_fill = w^2 / (8 R), under
+    F_fill = 4/3 k sqrt(2 R) delta_fill^1.5 = k w^3 / (12 R). Below F_fill the curved law holds,
+    above it the filled strip's F / (k w) + w^2 / (24 R); the two meet at F_fill."""
+    import math
+
+    study = load_study(C35)                 # ASTM strip 3.2 mm x 25 mm, 0.27 GPa
+    k = (1 - 0.16) * 0.27e9 * 0.05 / 3.2e-3
+    r_eff, w = 0.05 * 0.075 / 0.025, 25e-3
+    f_fill = k * w**3 / (12 * r_eff)
+    assert strip_indentation_mm(f_fill / 1e3, study) == pytest.approx(
+        1e3 * w**2 / (8 * r_eff), rel=1e-9)                       # the branches meet
+    # far from the branch point and just either side of it (the filled law is the curved one's
+    # tangent there, so 0.8 and 1.2 F_fill tell the branches apart by 0.2-0.4 %; a threshold
+    # moved to w^2 / (6 R) or (10 R) takes the wrong one)
+    for low in (f_fill / 8, 0.8 * f_fill):
+        curved = (3 * low / (4 * k * math.sqrt(2 * r_eff))) ** (2 / 3)
+        assert strip_indentation_mm(low / 1e3, study) == pytest.approx(1e3 * curved, rel=1e-9)
+    for high in (1.2 * f_fill, 8 * f_fill):
+        filled = high / (k * w) + w**2 / (24 * r_eff)
+        assert strip_indentation_mm(high / 1e3, study) == pytest.approx(1e3 * filled, rel=1e-9)
