@@ -14,9 +14,9 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
-from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 POINT = {"E_c": 4.206, "kn_ks": 1.008, "mu": 1.24, "sigma_c": 11.63, "tau_c": 112.7}

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import sys
 
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
-from pycal.sweep import run_studies
 
 
 def main(path: str = "decks/small/study.yaml") -> None:

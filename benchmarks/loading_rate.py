@@ -15,9 +15,9 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
-from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDIES = {"small": ROOT / "decks" / "small" / "study.yaml",

@@ -15,10 +15,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from pycal import mapping
+from pycal.execution import run_studies
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import Microparameters, load_study
-from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 # the shipped decks/c35 calibration's estimate (ISRM jaws with ASTM strips)

@@ -17,9 +17,9 @@ import statistics
 from dataclasses import replace
 from pathlib import Path
 
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import Strip, load_study
-from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 POINT = {"E_c": 4.214, "kn_ks": 1.003, "mu": 1.24, "sigma_c": 11.75, "tau_c": 119.8}

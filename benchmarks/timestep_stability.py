@@ -14,9 +14,9 @@ from pathlib import Path
 
 from pycal import run as run_module
 from pycal.bench import with_field
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
-from pycal.sweep import run_studies
 
 ROOT = Path(__file__).resolve().parent.parent
 FACTORS = [0.5, 0.7, 0.9, 1.1, 1.4]

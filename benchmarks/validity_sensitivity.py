@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from pycal.ensemble import member, seeds
+from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
-from pycal.sweep import run_studies
 from pycal.validity import Rules, assess
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -22,13 +22,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from .curve import read_curve
+from .execution import run_studies
 from .lammps_env import lmp_executable
 from .render import render_deck
-from .run import read_curve
 from .specimen import load_packing
 from .store import Store, state_hash
 from .study import Study
-from .sweep import run_studies
 
 # (family, field, values); the reference value of each knob is listed in REFERENCE
 FAMILIES = [

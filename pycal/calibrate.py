@@ -30,15 +30,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ensemble import run_ensemble, valid_count
-from .fit import RESPONSE_SE, RESPONSES, fit_table, stiffness_slopes
-from .optimize import Z95, LinearModel, misfit, solve, uncertainty, with_stiffness
-from .run import initial_slope_kN_per_mm
+from . import joint
+from .brazilian import initial_slope_kN_per_mm
+from .ensemble import valid_count
+from .fit import fit_table, stiffness_slopes
+from .optimize import Z95, LinearModel, misfit, pinning, solve, uncertainty, with_stiffness
+from .scene import se_key
 from .store import Store
 from .study import PARAMETERS, Study, StudyError
-from .sweep import check_design, design, member_rows, run_points, table_rows
+from .sweep import DESIGN_OFFSETS, check_design, design, member_rows, table_rows
 
 JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
+BATCH_PACKINGS = 4        # sequential verification and hold-out add packings four at a time
 # an estimate is a calibration of valid tests when at least 3 of 4 packings there are valid
 # (one packing's verdict can flip under a 0.02 % change: the fraction is the figure)
 VALID_FRACTION_REQUIRED = 0.75
@@ -51,22 +54,30 @@ class Step:
     kind: str             # initial, jump, estimate, secant, resweep
     x: dict
     result: dict
-    errors: dict = field(default_factory=dict)
+    errors: dict = field(default_factory=dict)     # response -> error against its target, %
+    load_keys: tuple = joint.JUMP_KEYS      # the splitting test's load and displacement keys
+
+    @property
+    def responses(self) -> tuple:
+        return tuple(self.errors)
 
     @property
     def response(self) -> np.ndarray:
-        return np.array([self.result[r] for r in RESPONSES])
+        return np.array([self.result[r] for r in self.responses])
 
     def error_percent(self) -> dict:
-        """The errors against the target under the names of the JSON and the report."""
-        return {"load": self.errors["peak_load_kN"],
-                "displacement": self.errors["peak_displacement_mm"]}
+        """The errors against the target under the names of the JSON and the report: the
+        splitting test's load and displacement (None without one)."""
+        load, disp = self.load_keys
+        return {"load": self.errors.get(load), "displacement": self.errors.get(disp)}
 
 
 def _errors(result: dict, target: dict) -> dict:
-    if result.get("status") != "ok" or result.get("peak_load_kN") is None:
-        return {r: float("inf") for r in RESPONSES}
-    return {r: abs(result[r] - target[r]) / target[r] * 100 for r in RESPONSES}
+    """Each target quantity's error, % (infinite where the run gave no value)."""
+    if result.get("status") != "ok":
+        return {r: float("inf") for r in target}
+    return {r: (float("inf") if result.get(r) is None else
+                abs(result[r] - target[r]) / target[r] * 100) for r in target}
 
 
 def _worst(errors: dict) -> float:
@@ -109,10 +120,12 @@ def _project(x: dict, study: Study, keep: tuple[str, ...]) -> dict:
 JUMP_JACOBIAN = np.array([[1.0, 0.0], [1.0, -1.0]])
 
 
-def jump(study: Study, x: dict, result: dict, target: dict, jacobian: np.ndarray) -> dict:
-    """One quasi-Newton step in log space from `x` toward the target (strengths, E_c)."""
-    miss = np.log([target["peak_load_kN"] / result["peak_load_kN"],
-                   target["peak_displacement_mm"] / result["peak_displacement_mm"]])
+def jump(study: Study, x: dict, result: dict, target: dict, jacobian: np.ndarray,
+         keys: tuple = joint.JUMP_KEYS) -> dict:
+    """One quasi-Newton step in log space from `x` toward the target (strengths, E_c): `keys`
+    name the splitting test's peak load and displacement."""
+    load, disp = keys
+    miss = np.log([target[load] / result[load], target[disp] / result[disp]])
     log_s, log_e = np.linalg.solve(jacobian, miss)
     new = dict(x)
     new["sigma_c"] *= float(np.exp(log_s))
@@ -141,8 +154,13 @@ class Calibration:
             raise StudyError(study.path, "steps", "no free parameter has a step")
         self.study, self.store = study, store
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
-        self.target = study.target.values()
-        self.target_se = study.target.errors()
+        # every test's target quantities, stacked (test.quantity in a study with tests:)
+        self.target, self.target_se = joint.targets(study)
+        self.responses = tuple(self.target)
+        # the physics jump aims the splitting test's load and displacement (none: no jump)
+        self.main = joint.primary(study)
+        self.jump_test = self.main[0] if self.main else None
+        self.load_keys = tuple(joint.prefix(self.jump_test) + k for k in joint.JUMP_KEYS)
         self.history: list[Step] = []
         self._best: Step | None = None     # set by run()
         self.fits = []
@@ -151,13 +169,55 @@ class Calibration:
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
         self.notes: list[str] = []
 
-    def _run(self, kind: str, x: dict, count: int | None = None, offset: int = 0) -> Step:
-        """One state point on the ensemble (or on `count` packings from seed + offset)."""
-        result = run_ensemble(self.study.with_microparameters(**x), self.store,
-                              workers=self.workers, scheduler=self.scheduler, progress=False,
-                              count=count, offset=offset)
+    def _run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
+             record: bool = True) -> Step:
+        """One state point on every test (`plan(test)`: its seed offset and packings; default
+        its ensemble; `jump_only`: the splitting test alone, judged by its two)."""
+        only = [self.jump_test] if jump_only else None
+        result = joint.run_points(self.study, [x], self.store, only=only, plan=plan,
+                                  workers=self.workers, scheduler=self.scheduler,
+                                  progress=False)[0]
         self._count_runs([result])
-        step = Step(kind, dict(x), result, _errors(result, self.target))
+        aims = ({k: self.target[k] for k in self.load_keys} if jump_only else self.target)
+        step = Step(kind, dict(x), result, _errors(result, aims), self.load_keys)
+        if record:
+            self.history.append(step)
+        return step
+
+    def _plan(self, stage: str, batch: int = 0):
+        """Each test's (seed offset, packings) at a stage: `first` (the jump: its first
+        packing), `verify` (the estimate: calibration.verify_packings, default the ensemble's
+        N, plus `batch` batches), `holdout` (calibration.holdout, default N, plus `batch`
+        batches, on seeds after every seed the verification may reach)."""
+        cal = self.study.calibration
+
+        def plan(test: Study) -> tuple[int, int]:
+            n = test.specimen.ensemble
+            verify = cal.verify_packings or n
+            if stage == "first":
+                return 0, 1
+            if stage == "verify":
+                return 0, min(verify + batch * BATCH_PACKINGS, max(verify, cal.max_packings))
+            reach = max(verify, cal.max_packings) if cal.precision_percent else verify
+            held = cal.holdout or n
+            return max(n, reach), min(held + batch * BATCH_PACKINGS,
+                                      max(held, cal.max_packings))
+        return plan
+
+    def _measure(self, kind: str, x: dict, stage: str = "verify") -> Step:
+        """The estimate (or the held-out check) on its packings; with
+        calibration.precision_percent, in batches of BATCH_PACKINGS until the 95 % half-width
+        of its own mean load is within it (or max_packings are in, or a run failed)."""
+        cal, batch = self.study.calibration, 0
+        while True:
+            step = self._run(kind, x, plan=self._plan(stage, batch), record=False)
+            packings = len(step.result.get("seeds") or [])
+            if (not cal.precision_percent or step.result.get("status") != "ok"
+                    or packings >= cal.max_packings
+                    or half_width_percent(step.result, self.load_keys[0])
+                    <= cal.precision_percent):
+                break
+            batch += 1
         self.history.append(step)
         return step
 
@@ -171,7 +231,7 @@ class Calibration:
         tolerance or the 95 % interval of the mean with the target's uncertainty, the wider."""
         tol = self.study.calibration.tolerance_percent / 100
         out = {}
-        for r in RESPONSES:
+        for r in self.responses:
             interval = Z95 * self._combined_se(step.result, r)
             out[r] = {"bound": max(tol * self.target[r], interval),
                       "by": "interval" if interval > tol * self.target[r] else "tolerance"}
@@ -179,7 +239,7 @@ class Calibration:
 
     def _combined_se(self, result: dict, r: str) -> float:
         """The standard error of an ensemble mean combined with the target's own."""
-        return ((result.get(RESPONSE_SE[r]) or 0.0) ** 2 + self.target_se[r] ** 2) ** 0.5
+        return ((result.get(se_key(r)) or 0.0) ** 2 + self.target_se[r] ** 2) ** 0.5
 
     def matches(self, step: Step) -> bool:
         if step.result.get("status") != "ok":
@@ -189,18 +249,21 @@ class Calibration:
 
     def _sweep(self, centre: dict, steps: dict):
         free = self.study.free()
-        points = design(centre, steps, free)
+        cal = self.study.calibration
+        points = design(centre, steps, free, DESIGN_OFFSETS[cal.design])
         check_design(self.study, points)
-        results = run_points(self.study, points, self.store, workers=self.workers,
-                             scheduler=self.scheduler, progress=self.progress,
-                             label="calibration sweep")
+        joint.check_tests(self.study)
+        results = joint.run_points(self.study, points, self.store, workers=self.workers,
+                                   scheduler=self.scheduler, progress=self.progress,
+                                   label="calibration sweep")
         self._count_runs(results)
-        rows = _usable(table_rows(points, results))
+        stacked = (*self.responses, *map(se_key, self.responses))
+        rows = _usable(table_rows(points, results, stacked))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
-        fit = fit_table(rows, centre, free, self.study.calibration.r2_threshold,
-                        source=str(self.study.path))
-        self.fits.append((centre, steps, fit, table_rows(points, results),
+        fit = fit_table(rows, centre, free, cal.r2_threshold, source=str(self.study.path),
+                        responses=self.responses, rule="t" if cal.design == "cheap" else "r2")
+        self.fits.append((centre, steps, fit, table_rows(points, results, stacked),
                           member_rows(points, results)))
         return fit
 
@@ -209,43 +272,66 @@ class Calibration:
                      self.study.constraints, self.target, self.study.calibration.objective,
                      source=str(self.study.path), anchor=anchor)
 
-    def best(self) -> Step:
-        """The verified run closest to the target, as `run` chose it."""
-        return self._best
-
-    def run(self, iterations: int | None = None) -> dict:
-        start = time.perf_counter()
-        study = self.study
-        iterations = study.calibration.iterations if iterations is None else iterations
-        x0 = study.initial.as_dict()
-        steps = {p: abs(v) for p, v in study.steps.items()}
-
-        # 1. physics jump, on the first packing (the scale is ten times off; the ensemble's
-        # scatter is corrected by the sweep that follows)
-        current = self._run("initial", x0, count=1)
-        # a run with no peak before the displacement limit still bounds the peak from below:
-        # the jump can start from it
-        if current.result["status"] not in ("ok", "no_peak"):
-            raise RuntimeError(f"the run at the initial values ended {current.result['status']}"
-                               f": {current.result.get('reason', '')}")
+    def _jump(self, current: Step) -> Step:
+        """Up to JUMP_RUNS - 1 rescaling runs from `current`; the best of them."""
         jacobian = JUMP_JACOBIAN.copy()
         for _ in range(JUMP_RUNS - 1):
             if _worst(current.errors) < JUMP_GOOD_ENOUGH * 100 and current.kind != "initial":
                 break
-            nxt = self._run("jump", jump(study, current.x, current.result, self.target,
-                                         jacobian), count=1)
+            nxt = self._run("jump", jump(self.study, current.x, current.result, self.target,
+                                         jacobian, self.load_keys), plan=self._plan("first"),
+                            jump_only=bool(self.study.tests))
             if nxt.result["status"] not in ("ok", "no_peak"):
                 break
             jacobian = _jump_update(jacobian, current, nxt)
             if _worst(nxt.errors) < _worst(current.errors) or current.kind == "initial":
                 current = nxt
+        return current
+
+    def best(self) -> Step:
+        """The verified run closest to the target, as `run` chose it."""
+        return self._best
+
+    def run(self, iterations: int | None = None) -> dict:
+        """The whole calibration: its phases in turn, then the summary (calibrate --json)."""
+        start = time.perf_counter()
+        iterations = self.study.calibration.iterations if iterations is None else iterations
+        current, centre, centre_steps = self._jump_phase()
+        fit, best, current = self._estimate_phase(current, centre, centre_steps)
+        best, done, fit_used, centre_steps = self._iterate(best, current, fit, centre_steps,
+                                                           iterations)
+        self._best = best
+        return self._summary(best, done, fit_used, centre_steps, start)
+
+    def _jump_phase(self) -> tuple[Step, dict, dict]:
+        """1. The physics jump, on the first packing of the splitting test (the scale is ten
+        times off; the ensemble's scatter is corrected by the sweep that follows); a study
+        with no splitting test sweeps round X0 itself. Returns the jump's best step, the
+        sweep's centre and its steps (the rescaled parameters' steps scaled with them)."""
+        study = self.study
+        x0 = study.initial.as_dict()
+        steps = {p: abs(v) for p, v in study.steps.items()}
+        current = Step("initial", dict(x0), {}, {})
+        if self.main is not None:
+            current = self._run("initial", x0, plan=self._plan("first"),
+                                jump_only=bool(study.tests))
+            # a run with no peak before the displacement limit still bounds the peak from
+            # below: the jump can start from it
+            if current.result["status"] not in ("ok", "no_peak"):
+                raise RuntimeError(f"the run at the initial values ended "
+                                   f"{current.result['status']}: "
+                                   f"{current.result.get('reason', '')}")
+            current = self._jump(current)
         centre = dict(current.x)
         centre_steps = dict(steps)
         for p in ("E_c", "sigma_c", "tau_c"):
             if p in centre_steps:
                 centre_steps[p] = steps[p] * centre[p] / x0[p]
+        return current, centre, centre_steps
 
-        # 2. sweep, fit, estimate, verify
+    def _estimate_phase(self, current: Step, centre: dict, centre_steps: dict):
+        """2. Sweep, fit, estimate, verify: returns the fit, the best step and the anchor of
+        the secant updates."""
         try:
             fit = self._sweep(centre, centre_steps)
         except StudyError as exc:
@@ -253,20 +339,26 @@ class Calibration:
                                f" ({self.left_out} of its points were not quasi-static)") from None
         model = LinearModel(fit.intercepts, fit.coefficients)
         est = self._solve(model, centre, centre_steps, centre)
-        verified = self._run("estimate", est.x)
-        if study.specimen.ensemble == 1:       # the jump runs are on the same one packing
+        verified = self._measure("estimate", est.x)
+        if self.study.specimen.ensemble == 1 and not self.study.tests and current.result:
+            # the jump runs are on the same one packing
             best = min((verified, current), key=lambda s: _worst(s.errors))
         else:
             best = verified
             current = verified
+        anchor = current if current.result.get("status") == "ok" else verified
+        return fit, best, anchor
 
-        # 3. iterate: secant corrections, or a finer sweep when they fail
-        free = study.free()
+    def _iterate(self, best: Step, anchor: Step, fit, centre_steps: dict, iterations: int):
+        """3. While the best point does not match: secant corrections inside a trust region,
+        or a finer sweep when they fail. Returns the best step, the iterations done, the fit
+        the model last came from and its steps."""
+        free = self.study.free()
         scale = np.array([centre_steps[p] for p in free])
+        model = LinearModel(fit.intercepts, fit.coefficients)
         jac = model.jacobian(free)
-        anchor = current if current.result["status"] == "ok" else verified
         done, radius = 0, TRUST_RADIUS
-        model_used, fit_used = model, fit
+        fit_used = fit
         while not self.matches(best) and done < iterations:
             done += 1
             latest = self.history[-1]
@@ -283,7 +375,7 @@ class Calibration:
             # rough response punishes long secant steps (a twin went from 1.9 % to 9 % at 2)
             box = {p: v * radius / 2 for p, v in centre_steps.items()}
             est = self._solve(model, best.x, box, best.x)
-            trial = self._run("secant", est.x)
+            trial = self._measure("secant", est.x)
             anchor = best
             if _worst(trial.errors) < _worst(best.errors):
                 best = trial
@@ -301,18 +393,26 @@ class Calibration:
                                   f"({exc.message}); stopped there")
                 break
             model = LinearModel(fit.intercepts, fit.coefficients)
-            model_used, fit_used = model, fit
+            fit_used = fit
             jac = model.jacobian(free)
             est = self._solve(model, centre, centre_steps, centre)
-            trial = self._run("resweep", est.x)
+            trial = self._measure("resweep", est.x)
             anchor = best
             if _worst(trial.errors) < _worst(best.errors):
                 best = trial
-        self._best = best
+        return best, done, fit_used, centre_steps
+
+    def _summary(self, best: Step, done: int, fit_used, centre_steps: dict, start: float
+                 ) -> dict:
+        """4-5. The held-out check on fresh packings, the intervals, what pins what, and the
+        summary (`pycal calibrate --json`)."""
+        study, free = self.study, self.study.free()
+        x0 = study.initial.as_dict()
+        model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above
         n = study.specimen.ensemble
-        held = self._run("holdout", best.x, count=study.calibration.holdout or n, offset=n)
-        response_se = {r: self._combined_se(best.result, r) for r in RESPONSES}
+        held = self._measure("holdout", best.x, "holdout")
+        response_se = {r: self._combined_se(best.result, r) for r in self.responses}
         spread = uncertainty(model_used, best.x, free, centre_steps, self.target, response_se,
                              fit_used.slope_se, fit_used.x0)
         if n == 1 and not any(self.target_se.values()):
@@ -331,10 +431,18 @@ class Calibration:
             "stopped_by": {r: b["by"] for r, b in self.bounds(best).items()},
             "jump": {"from": x0, "to": self.fits[0][0]},
             "best_run_dir": best.result["run_dir"],
-            "objective": misfit({r: best.result[r] for r in RESPONSES}, self.target,
+            "objective": misfit({r: best.result[r] for r in self.responses}, self.target,
                                 study.calibration.objective),
             **spread,
+            "pinning": pinning(model_used, free, centre_steps, self.target),
+            "responses": list(self.responses),
             "holdout": self._holdout(held),
+            "tests": self._tests(best, held),
+            "packings": {"sweep": n, "verified": len(best.result.get("seeds") or []),
+                         "holdout": len(held.result.get("seeds") or [])},
+            "half_width_percent": {
+                "verified": half_width_percent(best.result, self.load_keys[0]),
+                "holdout": half_width_percent(held.result, self.load_keys[0])},
             "valid": best.result.get("valid"),
             "valid_fraction": best.result.get("valid_fraction"),
             "validity_warning": validity_warning(best.result.get("valid_fraction"),
@@ -343,9 +451,35 @@ class Calibration:
             "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
 
+    def _tests(self, best: Step, held: Step) -> dict:
+        """Per test and quantity: the target, the verified and held-out means with their se,
+        their errors (%) and whether the held-out mean is consistent with the target (within
+        two combined standard errors)."""
+        out = {}
+        for name, test in self.study.named_tests():
+            rows = {}
+            for q in test.target.values():
+                key = joint.prefix(name) + q
+                v, h = best.result.get(key), held.result.get(key)
+                ok = held.result.get("status") == "ok" and h is not None and len(
+                    held.result.get("seeds") or []) > 1
+                rows[q] = {
+                    "target": self.target[key], "target_se": self.target_se[key],
+                    "verified": v, "verified_se": best.result.get(se_key(key)),
+                    "verified_error_percent": best.errors.get(key),
+                    "holdout": h, "holdout_se": held.result.get(se_key(key)),
+                    "holdout_error_percent": held.errors.get(key),
+                    "consistent": bool(ok and abs(h - self.target[key])
+                                       <= 2 * self._combined_se(held.result, key))}
+            out[name or self.study.name] = {"scene": test.scene, "quantities": rows}
+        return out
+
     def _with_stiffness(self, model: LinearModel, best: Step) -> dict | None:
         """What the lab curve's initial stiffness, as a third target, would pin. Its value is
-        the lab curve's (10-50 % of its maximum), or, with no curve, the verified ensemble's."""
+        the lab curve's (10-50 % of its maximum), or, with no curve, the verified ensemble's.
+        (The splitting test's alone: a joint study has its other tests' quantities instead.)"""
+        if self.study.tests or self.study.scene != "brazilian":
+            return None
         centre, steps, _, rows, _ = self.fits[-1]
         slopes = stiffness_slopes(_usable(rows), centre, self.study.free(),
                                   self.study.calibration.r2_threshold)
@@ -369,8 +503,17 @@ class Calibration:
         # consistent: the target within two combined standard errors (held-out mean's and the
         # target's own); a one-packing hold-out has no measured scatter, so it cannot be
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
-            abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in RESPONSES))
+            abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in self.responses))
         return out
+
+
+def half_width_percent(result: dict, key: str) -> float:
+    """The 95 % half-width of an ensemble's mean `key` (its own standard error), % of the
+    mean; infinite with no scatter measured (one packing) or no mean."""
+    mean, se = result.get(key), result.get(se_key(key))
+    if not mean or se is None or len(result.get("seeds") or []) < 2:
+        return float("inf")
+    return 100 * Z95 * se / abs(mean)
 
 
 def runs_text(summary: dict) -> str:
@@ -413,5 +556,6 @@ def _secant_model(jac: np.ndarray, through: Step, free: list[str]) -> LinearMode
     return LinearModel(
         {r: float(through.response[i] - sum(jac[i, k] * through.x[p]
                                             for k, p in enumerate(free)))
-         for i, r in enumerate(RESPONSES)},
-        {r: {p: float(jac[i, k]) for k, p in enumerate(free)} for i, r in enumerate(RESPONSES)})
+         for i, r in enumerate(through.responses)},
+        {r: {p: float(jac[i, k]) for k, p in enumerate(free)}
+         for i, r in enumerate(through.responses)})

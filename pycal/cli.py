@@ -22,10 +22,19 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, sort_keys=True, default=str))
 
 
+def _peak_text(result: dict) -> str:
+    """A run's (or an ensemble mean's) figures at the peak, in its scene's words."""
+    if result.get("peak_load_kN") is None:
+        return "no peak"
+    if result.get("scene") == "compression" or result.get("peak_stress_MPa") is not None:
+        return (f"UCS {_num(result['peak_stress_MPa'])} MPa at axial strain "
+                f"{_num(result['axial_strain_at_peak'])}, E {_num(result['youngs_modulus_GPa'])}"
+                f" GPa, Poisson's ratio {_num(result['poisson_ratio'])}")
+    return f"peak {result['peak_load_kN']:.4g} kN at {result['peak_displacement_mm']:.4g} mm"
+
+
 def _print_result(name: str, result: dict) -> None:
-    peak = result["peak_load_kN"]
-    where = (f"peak {peak:.4g} kN at {result['peak_displacement_mm']:.4g} mm" if peak
-             else "no peak")
+    where = _peak_text(result)
     print(f"{name}: status {result['status']}, {where}, {result['steps']} steps, "
           f"{result['wall_s']:.1f} s{' (stored)' if result.get('cached') else ''}")
     if result.get("quasi_static") is False:
@@ -33,7 +42,8 @@ def _print_result(name: str, result: dict) -> None:
               f"{result['imbalance_at_peak']:.1%}, kinetic/work "
               f"{result['kinetic_to_work_at_peak']:.2%}): lower loading.platen_speed_m_s")
     if result.get("valid") is False and result["status"] == "ok":
-        print(f"warning: not a valid Brazilian test: {result['invalid_reason']}")
+        print(f"warning: not a valid {result.get('scene', 'brazilian')} test: "
+              f"{result['invalid_reason']}")
     if result["reason"]:
         print(result["reason"], file=sys.stderr)
 
@@ -44,6 +54,8 @@ def cmd_run(args) -> int:
     from .store import Store
 
     study = load_study(args.study, args.overrides)
+    if study.tests:
+        return _run_tests(study, args)
     check_runnable(study)       # refused here (exit 2), not as a failed member in the pool
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
@@ -58,28 +70,55 @@ def cmd_run(args) -> int:
                   if result.get("run_dir") else
                   f"run folder: none (a {result['status']} run is not stored; it runs again)")
         else:
-            for m in result["members"]:
-                peak = m["peak_load_kN"]
-                print(f"  seed {m['seed']}: {m['status']}, "
-                      + (f"peak {peak:.4g} kN at {m['peak_displacement_mm']:.4g} mm"
-                         if peak else "no peak")
-                      + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
-                      + f"  {m['run_dir']}")
-            cov = result["peak_load_cov"]
-            print(f"{study.name}: ensemble of {result['ensemble']}, status {result['status']}: "
-                  f"peak {_num(result['peak_load_kN'])} +- {_num(result['peak_load_se_kN'])} kN "
-                  f"(se; CoV {'-' if cov is None else format(cov, '.0%')}) at "
-                  f"{_num(result['peak_displacement_mm'])} +- "
-                  f"{_num(result['peak_displacement_se_mm'])} mm; "
-                  f"{result['valid_fraction']:.0%} valid; {result['wall_s']:.1f} s")
-            invalid = [m for m in result["members"] if m["valid"] is not True]
-            if invalid:
-                print(f"warning: {len(invalid)} of {result['ensemble']} packing(s) are not valid "
-                      f"tests (seeds {', '.join(str(m['seed']) for m in invalid)})")
-            if result["reason"]:
-                print(result["reason"], file=sys.stderr)
+            _print_ensemble(study, result)
     else:
         _print_json(result)
+    if result["status"] != "ok" and not args.json:
+        print(f"pycal: the run ended {result['status']}", file=sys.stderr)
+    return 0 if result["status"] == "ok" else 1
+
+
+def _print_ensemble(study, result: dict) -> None:
+    for m in result["members"]:
+        print(f"  seed {m['seed']}: {m['status']}, {_peak_text({**m, 'scene': study.scene})}"
+              + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
+              + f"  {m['run_dir']}")
+    cov = result["peak_load_cov"]
+    if study.scene == "compression":
+        figures = (f"UCS {_num(result['peak_stress_MPa'])} +- "
+                   f"{_num(result['peak_stress_se_MPa'])} MPa (se; CoV "
+                   f"{'-' if cov is None else format(cov, '.0%')}), E "
+                   f"{_num(result['youngs_modulus_GPa'])} +- "
+                   f"{_num(result['youngs_modulus_se_GPa'])} GPa, Poisson's ratio "
+                   f"{_num(result['poisson_ratio'])} +- {_num(result['poisson_ratio_se'])}")
+    else:
+        figures = (f"peak {_num(result['peak_load_kN'])} +- {_num(result['peak_load_se_kN'])} kN "
+                   f"(se; CoV {'-' if cov is None else format(cov, '.0%')}) at "
+                   f"{_num(result['peak_displacement_mm'])} +- "
+                   f"{_num(result['peak_displacement_se_mm'])} mm")
+    print(f"{study.name}: ensemble of {result['ensemble']}, status {result['status']}: "
+          f"{figures}; {result['valid_fraction']:.0%} valid; {result['wall_s']:.1f} s")
+    invalid = [m for m in result["members"] if m["valid"] is not True]
+    if invalid:
+        print(f"warning: {len(invalid)} of {result['ensemble']} packing(s) are not valid "
+              f"tests (seeds {', '.join(str(m['seed']) for m in invalid)})")
+    if result["reason"]:
+        print(result["reason"], file=sys.stderr)
+
+
+def _run_tests(study, args) -> int:
+    """`pycal run` on a study with tests: every test at the initial values, in one pool."""
+    from . import joint
+    from .store import Store
+
+    joint.check_tests(study)
+    result = joint.run_points(study, [study.initial.as_dict()], Store(), workers=args.workers,
+                              scheduler=args.scheduler, progress=False)[0]
+    if args.json:
+        _print_json(result)
+    else:
+        for name, test in study.tests:
+            _print_ensemble(test, result["tests"][name])
     if result["status"] != "ok" and not args.json:
         print(f"pycal: the run ended {result['status']}", file=sys.stderr)
     return 0 if result["status"] == "ok" else 1
@@ -91,8 +130,9 @@ def _num(v) -> str:
 
 def cmd_render(args) -> int:
     from .lammps_env import lmp_command
-    from .render import BONDS_NAME, DATA_NAME, DECK_NAME, render_deck
+    from .render import BONDS_NAME, DATA_NAME
     from .run import check_runnable
+    from .scene import scene_of
     from .specimen import load_packing
     from .store import Store
 
@@ -101,11 +141,16 @@ def cmd_render(args) -> int:
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise StudyError("-o", str(out), "exists and is not a folder")
-    packing = load_packing(study.specimen, Store().root)
-    render_deck(study, packing, out)
-    print(f"wrote {out / DECK_NAME}, {out / DATA_NAME} and {out / BONDS_NAME} "
-          f"({packing.particles} particles, {len(packing.bonds)} bonds); "
-          f"run with: cd {out} && {lmp_command()} -in {DECK_NAME}")
+    # a study with tests: one folder per test, OUT/TEST
+    for name, test in study.named_tests():
+        folder = out if name is None else out / name
+        check_runnable(test)
+        packing = load_packing(test.specimen, Store().root)
+        scene = scene_of(test)
+        scene.render(test, packing, folder)
+        print(f"wrote {folder / scene.deck_name}, {folder / DATA_NAME} and "
+              f"{folder / BONDS_NAME} ({packing.particles} particles, {len(packing.bonds)} "
+              f"bonds); run with: cd {folder} && {lmp_command()} -in {scene.deck_name}")
     return 0
 
 
@@ -226,7 +271,9 @@ def cmd_calibrate(args) -> int:
                       "steps": study.steps, "fixed": study.fixed,
                       "constraints": [c.text for c in study.constraints],
                       "target": str(study.target), "calibration": str(study.calibration),
-                      "iterations": args.iterations})
+                      "iterations": args.iterations,
+                      **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
+                         if study.tests else {})})
     report = write_report(cal, summary, store.root / "calibrations" / f"{study.name}-{key[:10]}")
     summary["report"] = str(report)
     if args.json:
@@ -257,6 +304,16 @@ def cmd_calibrate(args) -> int:
         members, held = v.get("members") or [v], len(h.get("seeds") or [])
         print(f"valid tests: {_count(v.get('valid_fraction'), len(members))} verified, "
               f"{_count(h.get('valid_fraction'), held)} held out")
+        if study.tests:
+            for name, test in summary["tests"].items():
+                print(f"{name} ({test['scene']}): " + "; ".join(
+                    f"{q} target {_num(r['target'])}, verified {_num(r['verified'])} +- "
+                    f"{_num(r['verified_se'])}, held out {_num(r['holdout'])} +- "
+                    f"{_num(r['holdout_se'])} "
+                    f"({'consistent' if r['consistent'] else 'NOT consistent'})"
+                    for q, r in test["quantities"].items()))
+        for text in summary["pinning"]["needs"].values():
+            print(f"not identified: {text}")
         bad = [m for m in members if m.get("valid") is False]
         if bad and not summary["validity_warning"]:
             print(f"note: {len(bad)} of {len(members)} packing(s) at the estimate are not "
@@ -308,7 +365,7 @@ def _add_scheduler(p) -> None:
 
 def _reach_scheduler(args) -> None:
     if getattr(args, "scheduler", None):
-        from .sweep import check_scheduler
+        from .execution import check_scheduler
         check_scheduler(args.scheduler, args.scheduler_timeout)
 
 

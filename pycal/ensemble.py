@@ -22,6 +22,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from .execution import run_studies
+from .scene import BRAZILIAN, scene_of, se_key
 from .study import Study
 
 QUASI_STATIC_MAJORITY = 0.5     # an ensemble is quasi-static when more than half its members are
@@ -55,8 +57,10 @@ def valid_count(fraction: float | None, packings: int) -> int | None:
     return None if fraction is None else round(fraction * packings)
 
 
-def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> dict:
-    """The ensemble result from its members' results (in seed order)."""
+def aggregate(results: list[dict], member_seeds: list[int], wall_s: float,
+              quantities: tuple = BRAZILIAN.quantities) -> dict:
+    """The ensemble result from its members' results (in seed order): each of the scene's
+    `quantities` as the ok members' mean, with its standard error under `se_key`."""
     statuses = [r["status"] for r in results]
     worst = min(statuses, key=SEVERITY.index)
     ok = [r for r in results if r["status"] == "ok"]
@@ -70,14 +74,8 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
                          f"{'; '.join(sorted(reasons))}")
     else:
         out["reason"] = ""
-    for key, se_key in (("peak_load_kN", "peak_load_se_kN"),
-                        ("peak_displacement_mm", "peak_displacement_se_mm"),
-                        ("splitting_strength_MPa", "splitting_strength_se_MPa"),
-                        ("platen_displacement_mm", "platen_displacement_se_mm"),
-                        ("specimen_displacement_mm", "specimen_displacement_se_mm"),
-                        ("lateral_expansion_mm", "lateral_expansion_se_mm"),
-                        ("initial_slope_kN_per_mm", "initial_slope_se_kN_per_mm")):
-        out[key], out[se_key] = mean_se(r.get(key) for r in ok)
+    for key in quantities:
+        out[key], out[se_key(key)] = mean_se(r.get(key) for r in ok)
     sd = out["peak_load_se_kN"] * math.sqrt(len(ok)) if len(ok) > 1 else None
     out["peak_load_cov"] = sd / out["peak_load_kN"] if sd is not None else None
     out["valid"] = all(r.get("valid") is True for r in results)
@@ -91,7 +89,8 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
     steady = [r.get("quasi_static") is not False for r in ok]
     out["quasi_static_fraction"] = sum(steady) / len(steady) if steady else None
     out["quasi_static"] = bool(steady) and sum(steady) > QUASI_STATIC_MAJORITY * len(steady)
-    out["members"] = [{**{k: r.get(k) for k in MEMBER_KEYS if k != "seed"}, "seed": s}
+    out["members"] = [{**{k: r.get(k) for k in (*MEMBER_KEYS, *quantities) if k != "seed"},
+                       "seed": s}
                       for s, r in zip(member_seeds, results, strict=True)]
     out["runs"] = sum(0 if r.get("cached") else 1 for r in results)
     out["cached"] = out["runs"] == 0
@@ -100,14 +99,15 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float) -> di
 
 
 def run_ensembles(studies: list[Study], store, *, workers=None, scheduler=None,
-                  progress=True, label="runs", offset: int = 0,
-                  count: int | None = None) -> list[dict]:
+                  progress=True, label="runs", offset: int | list = 0,
+                  count: int | None | list = None) -> list[dict]:
     """Every study on its ensemble, all members in one pool; one result per study. With an
-    ensemble of one the result is that run's own, with the ensemble keys added."""
-    from .sweep import run_studies
-
+    ensemble of one the result is that run's own, with the ensemble keys added. `offset` and
+    `count` are one for all studies, or a list with one per study."""
+    offsets = offset if isinstance(offset, list) else [offset] * len(studies)
+    counts = count if isinstance(count, list) else [count] * len(studies)
     plan = [(i, s) for i, study in enumerate(studies)
-            for s in seeds(study, offset, count)]
+            for s in seeds(study, offsets[i], counts[i])]
     start = time.perf_counter()
     results = run_studies([member(studies[i], s) for i, s in plan], store, workers=workers,
                           scheduler=scheduler, progress=progress, label=label)
@@ -115,7 +115,8 @@ def run_ensembles(studies: list[Study], store, *, workers=None, scheduler=None,
     out = []
     for i in range(len(studies)):
         mine = [(s, r) for (j, s), r in zip(plan, results, strict=True) if j == i]
-        agg = aggregate([r for _, r in mine], [s for s, _ in mine], wall_s)
+        agg = aggregate([r for _, r in mine], [s for s, _ in mine], wall_s,
+                        scene_of(studies[i]).quantities)
         if len(mine) == 1:
             agg = {**agg, **mine[0][1]}       # the run's own keys, the ensemble's added
         out.append(agg)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .ensemble import mean_se
-from .study import PARAMETERS, StudyError
+from .study import PARAMETERS, StudyError, unit_key
 
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
 RESPONSE_SE = {"peak_load_kN": "peak_load_se_kN", "peak_displacement_mm": "peak_displacement_se_mm"}
@@ -41,11 +41,18 @@ class Fit:
     at_x0_se: dict = field(default_factory=dict)  # response -> standard error at X0
     points: dict = field(default_factory=dict)   # parameter -> (x, F, d, se_F, se_d), for plots
     valid_fraction: dict = field(default_factory=dict)  # parameter -> [(x, valid fraction)]
+    rule: str = "r2"            # how a slope was kept: "r2" (R^2 >= threshold) or "t" (2 se)
+
+    @property
+    def responses(self) -> tuple:
+        """The fitted responses in order (peak load and displacement, or a joint study's)."""
+        return tuple(self.coefficients)
 
     def as_json(self) -> dict:
         return {"coefficients": self.coefficients, "r2": self.r2, "intercepts": self.intercepts,
                 "slopes_fitted": self.slopes, "slope_se": self.slope_se, "x0": self.x0,
                 "at_x0": self.at_x0, "at_x0_se": self.at_x0_se, "r2_threshold": self.threshold,
+                "rule": self.rule,
                 "valid_fraction": {p: [list(v) for v in rows]
                                    for p, rows in self.valid_fraction.items()}}
 
@@ -146,13 +153,20 @@ def _line_rows(rows: list[dict], x0: dict, p: str) -> list[dict]:
     return [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
 
 
+T_MIN = 2.0        # the cheap design's rule: a slope counts when |slope| >= 2 se (95 %)
+
+
 def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: float = 0.7,
-              source: str = "results") -> Fit:
-    """Fit each parameter's line over the rows where the others sit at X0."""
-    coefficients = {r: {p: 0.0 for p in PARAMETERS} for r in RESPONSES}
-    slopes = {r: {} for r in RESPONSES}
-    slope_se = {r: {} for r in RESPONSES}
-    r2 = {r: {} for r in RESPONSES}
+              source: str = "results", responses: tuple = RESPONSES, rule: str = "r2") -> Fit:
+    """Fit each parameter's line, for each response, over the rows where the others sit at X0
+    (a response's standard error is its `unit_key(response, "se")` column). `rule`: "r2", the
+    paper's (a slope with R^2 below `threshold` is 0), or "t" (the cheap design's: a slope
+    smaller than T_MIN of its standard errors is 0; three points leave R^2 one degree of
+    freedom, so it says little there)."""
+    coefficients = {r: {p: 0.0 for p in PARAMETERS} for r in responses}
+    slopes = {r: {} for r in responses}
+    slope_se = {r: {} for r in responses}
+    r2 = {r: {} for r in responses}
     points, valid = {}, {}
     centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
     for p in parameters:
@@ -162,29 +176,31 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
             raise StudyError(source, p, f"fewer than two values of {p} with the other "
                                         "parameters at X0: not a one-at-a-time table around "
                                         "the study's initial values")
-        ys = [np.array([row[r] for row in sel]) for r in RESPONSES]
-        ses = [np.array([row.get(RESPONSE_SE[r], 0.0) or 0.0 for row in sel]) for r in RESPONSES]
+        ys = [np.array([row[r] for row in sel]) for r in responses]
+        ses = [np.array([row.get(unit_key(r, "se"), 0.0) or 0.0 for row in sel])
+               for r in responses]
         points[p] = (xs, *ys, *ses)
         valid[p] = [(float(row[p]), _fraction(row.get("valid_fraction"))) for row in sel]
-        for k, resp in enumerate(RESPONSES):
+        for k, resp in enumerate(responses):
             slope, _, rr, se = _line(xs, ys[k], ses[k])
             slopes[resp][p], r2[resp][p], slope_se[resp][p] = slope, rr, se
-            coefficients[resp][p] = slope if rr >= threshold else 0.0
+            kept = abs(slope) >= T_MIN * se if rule == "t" else rr >= threshold
+            coefficients[resp][p] = slope if kept else 0.0
     at_x0, at_x0_se = {}, {}
-    for resp in RESPONSES:
+    for k, resp in enumerate(responses):
         if centre:
             at_x0[resp] = float(np.mean([row[resp] for row in centre]))
-            at_x0_se[resp] = float(np.mean([row.get(RESPONSE_SE[resp], 0.0) or 0.0
+            at_x0_se[resp] = float(np.mean([row.get(unit_key(resp, "se"), 0.0) or 0.0
                                             for row in centre]))
         else:     # no centre row: the mean of each line's value at X0
-            at_x0[resp] = float(np.mean([np.polyval(np.polyfit(points[p][0], points[p][
-                1 + RESPONSES.index(resp)], 1), x0[p]) for p in parameters]))
+            at_x0[resp] = float(np.mean([np.polyval(np.polyfit(points[p][0], points[p][1 + k],
+                                                               1), x0[p]) for p in parameters]))
             at_x0_se[resp] = 0.0
     intercepts = {resp: at_x0[resp] - sum(coefficients[resp][p] * x0[p] for p in PARAMETERS)
-                  for resp in RESPONSES}
+                  for resp in responses}
     return Fit(x0=dict(x0), coefficients=coefficients, slopes=slopes, r2=r2,
                intercepts=intercepts, at_x0=at_x0, threshold=threshold, slope_se=slope_se,
-               at_x0_se=at_x0_se, points=points, valid_fraction=valid)
+               at_x0_se=at_x0_se, points=points, valid_fraction=valid, rule=rule)
 
 
 def _fraction(value) -> float | None:
@@ -210,6 +226,8 @@ def stiffness_slopes(rows: list[dict], x0: dict, parameters: list[str],
 
 
 def fit_markdown(fit: Fit, parameters: list[str]) -> str:
+    if fit.responses != RESPONSES:
+        return _responses_markdown(fit, parameters)
     lines = ["| parameter | a_i (kN per unit) | fitted +- se | R^2 (load) | b_i (mm per unit) | "
              "fitted +- se | R^2 (disp.) |", "|---|---:|---:|---:|---:|---:|---:|"]
     for p in parameters:
@@ -222,7 +240,7 @@ def fit_markdown(fit: Fit, parameters: list[str]) -> str:
     lines.append(f"| constant | a0 = {fit.intercepts['peak_load_kN']:.6g} | | | "
                  f"b0 = {fit.intercepts['peak_displacement_mm']:.6g} | | |")
     lines.append("")
-    lines.append(f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json).")
+    lines.append(_rule_text(fit))
     if any(f is not None for rows in fit.valid_fraction.values() for _, f in rows):
         lines += ["", "Valid fraction of each state point's packings (the fit's rows):", "",
                   "| parameter | values: valid fraction |", "|---|---|"]
@@ -232,6 +250,27 @@ def fit_markdown(fit: Fit, parameters: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _responses_markdown(fit: Fit, parameters: list[str]) -> str:
+    """Any responses (a joint study's test.quantity): one row per response and parameter."""
+    lines = ["| response | parameter | coefficient | fitted +- se | R^2 |",
+             "|---|---|---:|---:|---:|"]
+    for r in fit.responses:
+        for p in parameters:
+            se = fit.slope_se.get(r, {}).get(p)
+            lines.append(f"| {r} | {p} | {fit.coefficients[r][p]:.6g} | {fit.slopes[r][p]:.4g} "
+                         f"+- {'-' if se is None else format(se, '.2g')} | {fit.r2[r][p]:.3f} |")
+        lines.append(f"| {r} | constant | {fit.intercepts[r]:.6g} | | |")
+    lines += ["", _rule_text(fit)]
+    return "\n".join(lines) + "\n"
+
+
+def _rule_text(fit: Fit) -> str:
+    if fit.rule == "t":
+        return (f"Slopes smaller than {T_MIN:g} of their standard errors are set to 0 (fitted "
+                "slopes in fit.json).")
+    return f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json)."
+
+
 def plot_fit(fit: Fit, parameters: list[str], path: Path, members: list | None = None) -> None:
     """The regression scatters: ensemble means with their standard errors, each packing's
     own peak as a small grey point beside them (`members`: rows with a seed), the lines."""
@@ -239,15 +278,17 @@ def plot_fit(fit: Fit, parameters: list[str], path: Path, members: list | None =
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(parameters), figsize=(3.2 * len(parameters), 5.6),
+    n = len(fit.responses)
+    fig, axes = plt.subplots(n, len(parameters), figsize=(3.2 * len(parameters), 2.8 * n),
                              squeeze=False)
+    labels = {"peak_load_kN": "peak load (kN)", "peak_displacement_mm": "displacement at peak (mm)"}
     for j, p in enumerate(parameters):
         xs = fit.points[p][0]
-        for i, resp in enumerate(RESPONSES):
+        for i, resp in enumerate(fit.responses):
             ax = axes[i][j]
-            ys, se = fit.points[p][1 + i], fit.points[p][3 + i]
+            ys, se = fit.points[p][1 + i], fit.points[p][1 + n + i]
             for m in _line_rows(members or [], fit.x0, p):
-                if m.get("status") == "ok":
+                if m.get("status") == "ok" and m.get(resp) is not None:
                     ax.plot(m[p], m[resp], ".", color="0.6", ms=4)
             ax.errorbar(xs, ys, yerr=se if np.any(se > 0) else None, fmt="o", color="C0",
                         capsize=3)
@@ -258,7 +299,7 @@ def plot_fit(fit: Fit, parameters: list[str], path: Path, members: list | None =
             ax.set_title(f"R$^2$ = {fit.r2[resp][p]:.2f}", fontsize=9)
             ax.set_xlabel(p)
             if j == 0:
-                ax.set_ylabel("peak load (kN)" if i == 0 else "displacement at peak (mm)")
+                ax.set_ylabel(labels.get(resp, resp), fontsize=8 if resp not in labels else 10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

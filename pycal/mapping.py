@@ -15,7 +15,12 @@ value of DESIGN.md's mapping:
 - bearing strip: discs pressed into a packing strip carry k = E_s t 2 r / h each, and a row
          across the strip's width its load per travel E_s w t / h;
 - strip: a bonded triangular-lattice strip with the bond shear stiffness off has
-         E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3.
+         E = 2 k_r / (sqrt(3) t) = 2 E_c / sqrt(3) and Poisson's ratio 1/3;
+- compression lattice: the compression scene's own deck and reader on a triangular-lattice
+         rectangle between lubricated platens, shear springs on: the lattice's
+         E = 2 sqrt(3) k_n (k_n + k_s) / (t (3 k_n + k_s)) and nu = (k_n - k_s) / (3 k_n + k_s)
+         with k_n = k_r = E_c t and k_s = k_n / kn_ks (affine strain of the lattice; the discs
+         do not turn, since the shear springs' moments on each disc cancel by symmetry).
 """
 
 from __future__ import annotations
@@ -26,11 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, compression
+from .curve import read_curve
 from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
 from .specimen import Packing, bond_types
-from .study import Microparameters, Numerics, Strip
+from .study import Loading, Microparameters, Numerics, Specimen, Strip, Study
 
 THICKNESS_M = 0.05
 
@@ -56,7 +62,8 @@ def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
            "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
            "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
            "skin_m": 0.3 * float(packing.r_m.min()), "specimen_hash": scenario,
-           "box_lo_m": -0.2, "box_hi_m": 0.2, "box_z_m": float(packing.r_m.max()),
+           "box_lo_m": -0.2, "box_hi_m": 0.2, "box_y_lo_m": -0.2, "box_y_hi_m": 0.2,
+           "box_z_m": float(packing.r_m.max()),
            "density_kg_m3": 2400.0, **micro.as_dict(), **asdict(numerics), **extra}
     ctx.update(data_tables(packing, type_of))     # every check has at least one bond
     write_deck(folder, MAPPING_TEMPLATE, ctx)
@@ -295,6 +302,57 @@ def lattice_strip(folder: Path, micro: Microparameters, columns=20, rows=21,
     return [Check("strip: Young's modulus = 2 E_c / sqrt(3)", stress / eps_y / 1e9,
                   2 * e_c / math.sqrt(3) / 1e9, "GPa"),
             Check("strip: Poisson's ratio = 1/3", -eps_x / eps_y, 1 / 3, "-")]
+
+
+def lattice_elastic(kn_ks: float) -> tuple[float, float]:
+    """The triangular lattice's E / E_c and Poisson's ratio for k_n = E_c t, k_s = k_n / kn_ks."""
+    ks = 1.0 / kn_ks
+    return 2 * math.sqrt(3) * (1 + ks) / (3 + ks), (1 - ks) / (3 + ks)
+
+
+def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
+                        radius=1.0e-3, strain=2e-4) -> list[Check]:
+    """A triangular-lattice rectangle (rows of `columns` equal discs, alternate rows offset by
+    a radius) in the compression scene, lubricated platens, unbreakable bonds: the secant
+    modulus and Poisson's ratio its reader gives, against the lattice's (kn_ks as given)."""
+    micro = replace(micro, sigma_c=1e6, tau_c=1e6)
+    pts = [((2 * i + (j % 2)) * radius, j * math.sqrt(3) * radius)
+           for j in range(rows) for i in range(columns)]
+    x = np.array(pts)
+    x -= x.mean(axis=0)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    ii, jj = np.nonzero(np.triu(np.abs(d - 2 * radius) < 1e-9 * radius, 1))
+    width, height = (2 * columns + 1) * radius, (rows - 1) * math.sqrt(3) * radius + 2 * radius
+    packing = Packing(x_m=x, r_m=np.full(len(x), radius), bonds=np.c_[ii, jj],
+                      disc_radius_m=0.1, thickness_m=THICKNESS_M, porosity_target=0.0,
+                      removed_floaters=0, width_m=width, height_m=height)
+    steps = 40000
+    dt = 0.5 * math.sqrt(2400.0 * THICKNESS_M * math.pi * radius**2
+                         / (2 * micro.E_c * 1e9 * THICKNESS_M * max(1.0, 3.0 / micro.kn_ks)))
+    study = Study(
+        path=Path("mapping"), name="lattice", scene="compression",
+        specimen=Specimen(width_mm=width * 1e3, height_mm=height * 1e3,
+                          thickness_mm=THICKNESS_M * 1e3, radius_min_mm=radius * 1e3,
+                          radius_max_mm=radius * 1e3),
+        loading=Loading(platens="flat", platen_friction=0.0,
+                        platen_speed_m_s=strain * height / (steps * dt),
+                        max_displacement_mm=strain * height * 1e3),
+        numerics=replace(Numerics(), local_damping=0.7, output_every=200),
+        initial=micro)
+    compression.render_deck(study, packing, folder)
+    outcome, message = execute(folder, 600.0, deck=compression.DECK_NAME)
+    if outcome != "done":
+        raise RuntimeError(f"mapping check compression lattice failed: {message}")
+    # the section: an infinite lattice has 2 bonds across a horizontal cut per 2 R of width;
+    # rows of `columns` discs, alternately offset, have 2 columns - 1 of them, so the section
+    # is (2 columns - 1) R t (the outline's (2 columns + 1) R holds two half-empty edges)
+    figures = compression.elastic_figures(read_curve(folder),
+                                          (2 * columns - 1) * radius * THICKNESS_M)
+    e_ratio, nu = lattice_elastic(micro.kn_ks)
+    return [Check(f"compression lattice, kn_ks {micro.kn_ks:g}: E = 2 sqrt(3) E_c (1 + 1/k) / "
+                  "(3 + 1/k)", figures["youngs_modulus_GPa"], e_ratio * micro.E_c, "GPa"),
+            Check(f"compression lattice, kn_ks {micro.kn_ks:g}: nu = (1 - 1/k) / (3 + 1/k)",
+                  figures["poisson_ratio"], nu, "-")]
 
 
 # every check, in the README table's order (benchmarks/mapping_checks.py prints them all)

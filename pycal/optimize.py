@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog, minimize
 
-from .fit import RESPONSES
 from .study import PARAMETERS, Constraint, StudyError
 
 PHYSICAL_LOWER = {"E_c": 1e-3, "kn_ks": 1e-3, "mu": 0.0, "sigma_c": 1e-3, "tau_c": 1e-3}
@@ -25,18 +24,25 @@ REACH_TOLERANCE = 1e-3      # relative residual above which the target counts as
 
 @dataclass(frozen=True)
 class LinearModel:
-    """response = intercept + sum(coefficient_p * X_p), for peak load and peak displacement."""
+    """response = intercept + sum(coefficient_p * X_p), for each response (peak load and peak
+    displacement, or a joint study's test.quantity), in the order of `intercepts`."""
 
     intercepts: dict
     coefficients: dict
 
+    @property
+    def responses(self) -> tuple:
+        return tuple(self.intercepts)
+
     def predict(self, x: dict) -> dict:
         return {r: self.intercepts[r] + sum(c * x[p] for p, c in self.coefficients[r].items())
-                for r in RESPONSES}
+                for r in self.responses}
 
-    def jacobian(self, free: list[str]) -> np.ndarray:
-        """The coefficients over the free parameters: rows load, displacement."""
-        return np.array([[self.coefficients[r].get(p, 0.0) for p in free] for r in RESPONSES])
+    def jacobian(self, free: list[str], responses=None) -> np.ndarray:
+        """The coefficients over the free parameters: one row per response (in the order of
+        `responses`, by default the model's own; a fit read from JSON has its keys sorted)."""
+        return np.array([[self.coefficients[r].get(p, 0.0) for p in free]
+                         for r in (responses or self.responses)])
 
 
 @dataclass(frozen=True)
@@ -56,11 +62,12 @@ class Estimate:
 
 
 def misfit(predicted: dict, target: dict, objective: str) -> float:
-    """Eq. 7: sqrt(1/2 sum(residual^2)), residuals relative to the target by default."""
-    res = [predicted[r] - target[r] for r in RESPONSES]
+    """Eq. 7: sqrt(1/n sum(residual^2)) over the n targets (n = 2: the paper's 1/2),
+    residuals relative to the target by default."""
+    res = [predicted[r] - target[r] for r in target]
     if objective == "relative":
-        res = [e / target[r] for e, r in zip(res, RESPONSES, strict=True)]
-    return math.sqrt(0.5 * sum(e * e for e in res))
+        res = [e / target[r] for e, r in zip(res, target, strict=True)]
+    return math.sqrt(sum(e * e for e in res) / len(res))
 
 
 def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dict,
@@ -83,13 +90,14 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
                                                  "physical range")
     # in scaled variables z = (x - x0) / dx: z in [zlo, zhi]
     zlo, zhi = (lo - centre) / scale, (hi - centre) / scale
-    weights = np.array([1 / target[r] if objective == "relative" else 1.0 for r in RESPONSES])
-    a = model.jacobian(free)
+    responses = list(target)          # the model's responses, in the target's order
+    weights = np.array([1 / target[r] if objective == "relative" else 1.0 for r in responses])
+    a = model.jacobian(free, responses)
     # the free parameters sit at the centre in `base`, so the prediction there is the offset:
     # residual(z) = W (prediction(base) + A dx z - target) = M z + v
-    offset = np.array([model.predict(base)[r] for r in RESPONSES])
+    offset = np.array([model.predict(base)[r] for r in responses])
     m = weights[:, None] * a * scale[None, :]
-    v = weights * (offset - np.array([target[r] for r in RESPONSES]))
+    v = weights * (offset - np.array([target[r] for r in responses]))
     # constraints: sum c_p x_p >= rhs  ->  g z >= h
     g, h = [], []
     for c in constraints:
@@ -138,7 +146,7 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
     predicted = model.predict(x)
     rank = int(np.linalg.matrix_rank(m)) if m.any() else 0
     unique = rank == k
-    rel = max(abs(predicted[r] - target[r]) / abs(target[r]) for r in RESPONSES)
+    rel = max(abs(predicted[r] - target[r]) / abs(target[r]) for r in responses)
     reachable = rel <= REACH_TOLERANCE
     message = ("unique minimiser" if unique else
                f"not unique: {k} free parameters, {rank} independent responses; took the "
@@ -177,14 +185,14 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     uncertainty (`response_se`: the target's and the ensemble's standard errors, combined by the
     caller, plus the fitted slopes' errors times the distance from the fit centre) maps back
     through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S."""
-    w = np.array([1.0 / abs(target[r]) for r in RESPONSES])
+    w = np.array([1.0 / abs(target[r]) for r in target])
     s = np.array([abs(steps[p]) for p in free])
-    jac = model.jacobian(free)
+    jac = model.jacobian(free, list(target))
     u, sv, vt, pinned, identified, combinations = _pinned(jac, w, s, free)
-    var_y = np.array([response_se[r] ** 2 for r in RESPONSES], dtype=float)
+    var_y = np.array([response_se[r] ** 2 for r in target], dtype=float)
     if slope_se and x0:
         var_y += np.array([sum((slope_se[r].get(p, 0.0) * (x[p] - x0[p])) ** 2 for p in free)
-                           for r in RESPONSES])
+                           for r in target])
     ur, vr, svr = u[:, pinned], vt[pinned].T, sv[pinned]
     cov_z = vr @ np.diag(1 / svr) @ ur.T @ np.diag(w**2 * var_y) @ ur @ np.diag(1 / svr) @ vr.T
     cov_x = cov_z * np.outer(s, s)
@@ -207,14 +215,58 @@ def _pinned(jac: np.ndarray, w: np.ndarray, s: np.ndarray, free: list[str]):
     return u, sv, vt, pinned, identified, combinations
 
 
+# what would pin a parameter that no measured quantity pins (README "Joint calibration": the
+# compression scene's measured responses)
+NEEDS = {
+    "E_c": "a modulus (a compression test's youngs_modulus_GPa) or a displacement target would",
+    "kn_ks": "Poisson's ratio of a compression test (poisson_ratio) would: kn_ks sets it",
+    "mu": "a compression test whose bonds break in shear would: mu acts once they have broken",
+    "sigma_c": "a strength target (the splitting load, or the compressive strength) would",
+    "tau_c": "a compression test with tau_c / sigma_c < 5 would: its strength responds to "
+             "tau_c there"}
+RESPONDS = 0.05      # a scaled slope below this (of the strongest) is no response
+
+
+def pinning(model: LinearModel, free: list[str], steps: dict, target: dict) -> dict:
+    """Which measured quantity pins which combination, and what each unpinned parameter
+    would need. The scaled response matrix M = W J S: a pinned direction (its right singular
+    vector) is pinned by the quantities in its left singular vector, each with its share
+    (the squares sum to 1); a parameter responds to a quantity when its scaled slope exceeds
+    RESPONDS of the largest."""
+    w = np.array([1.0 / abs(target[r]) for r in target])
+    s = np.array([abs(steps[p]) for p in free])
+    jac = model.jacobian(free, list(target))
+    u, sv, vt, pinned, identified, combinations = _pinned(jac, w, s, free)
+    scaled = np.abs(w[:, None] * jac * s[None, :])
+    top = scaled.max() if scaled.size and scaled.max() > 0 else 1.0
+    responses = list(target)
+    directions = []
+    for i, c in zip(np.flatnonzero(pinned), combinations, strict=True):
+        share = u[:, i] ** 2
+        directions.append({"combination": c, "singular_value": float(sv[i]),
+                           "pinned_by": {responses[k]: round(float(share[k]), 3)
+                                         for k in np.argsort(-share) if share[k] >= 0.05}})
+    needs = {}
+    for k, p in enumerate(free):
+        if identified[p]:
+            continue
+        moved = [responses[r] for r in np.argsort(-scaled[:, k]) if scaled[r, k] >= RESPONDS * top]
+        what = ("no measured quantity responds" if not moved else
+                f"{', '.join(moved)} respond(s), but only in a combination with other "
+                "parameters that the data cannot separate")
+        needs[p] = f"{p}: {what}; {NEEDS[p]}"
+    return {"directions": directions, "needs": needs}
+
+
 def with_stiffness(model: LinearModel, stiffness_slopes: dict, free: list[str], steps: dict,
                    target: dict, stiffness_target: float) -> dict:
     """What a third target, the initial stiffness of the lab curve, would pin: the singular
     values and identified parameters of the scaled response matrix with its row added (the
     stiffness slopes per parameter, fitted like the others)."""
-    w = np.array([1.0 / abs(target[r]) for r in RESPONSES] + [1.0 / abs(stiffness_target)])
+    w = np.array([1.0 / abs(target[r]) for r in target] + [1.0 / abs(stiffness_target)])
     s = np.array([abs(steps[p]) for p in free])
-    jac = np.vstack([model.jacobian(free), [stiffness_slopes.get(p, 0.0) for p in free]])
+    jac = np.vstack([model.jacobian(free, list(target)),
+                     [stiffness_slopes.get(p, 0.0) for p in free]])
     _, sv, _, _, identified, combinations = _pinned(jac, w, s, free)
     return {"singular_values": [float(v) for v in sv], "identified": identified,
             "pinned_combinations": combinations}

@@ -136,11 +136,12 @@ def environment(folder: Path | None = None) -> SandboxedEnvironment:
 MAPPING_TEMPLATE = "in.mapping.j2"
 
 
-def template_hash(folder: Path | None = None) -> str:
-    """Hash of the templates a Brazilian deck is rendered from (part of every run key)."""
+def template_hash(folder: Path | None = None, names: tuple | None = None) -> str:
+    """Hash of the templates a deck is rendered from (part of every run key): `names`, or
+    every template but the mapping checks'."""
     h = hashlib.sha256()
     for path in sorted((folder or templates_dir()).glob("*.j2")):
-        if path.name != MAPPING_TEMPLATE:
+        if (path.name in names) if names else path.name != MAPPING_TEMPLATE:
             h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()[:16]
 
@@ -211,6 +212,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
         "specimen_hash": specimen_hash(study.specimen),
         "box_lo_m": -1.6 * disc_r, "box_hi_m": 1.6 * disc_r, "box_z_m": r_max,
+        "box_y_lo_m": -1.6 * disc_r, "box_y_hi_m": 1.6 * disc_r,
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "density_kg_m3": study.specimen.density_kg_m3, "peak_law": PEAK_LAW,
         "load_law": LOAD_LAW, "porosity": study.specimen.porosity,

@@ -9,7 +9,7 @@ import numpy as np
 
 from .calibrate import runs_text
 from .ensemble import valid_count
-from .fit import RESPONSES, fit_markdown, plot_fit
+from .fit import fit_markdown, plot_fit
 from .optimize import misfit
 from .specimen import load_packing
 from .study import PARAMETER_UNITS, PARAMETERS
@@ -108,8 +108,11 @@ def _plot_history(cal, path: Path) -> None:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     n = np.arange(len(cal.history))
-    for r, label in zip(RESPONSES, ("peak load", "displacement at peak"), strict=True):
-        ax.semilogy(n, [max(s.errors[r], 1e-3) for s in cal.history], "o-", label=label)
+    labels = {"peak_load_kN": "peak load", "peak_displacement_mm": "displacement at peak"}
+    for r in cal.responses:
+        errors = [s.errors.get(r) for s in cal.history]
+        ax.semilogy(n, [np.nan if e is None else max(e, 1e-3) for e in errors], "o-",
+                    label=labels.get(r, r))
     ax.axhline(cal.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
     ax.set_xticks(n, [s.kind for s in cal.history], rotation=45, fontsize=7)
     ax.set_ylabel("error against target (%)")
@@ -214,16 +217,24 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     study = cal.study
     free = study.free()
-    _plot_curves(cal, folder / "curves.png")
     _plot_history(cal, folder / "history.png")
     centre, steps, fit, rows, members = cal.fits[0]
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     best = cal.best()
-    cracks = plot_cracks(study, best.result["run_dir"], folder / "cracks.png", cal.store.root)
-    target = cal.target
-    n = study.specimen.ensemble
+    if cal.main is None:        # no splitting test: the tests' tables are the report
+        return _write_tests_only(cal, summary, folder, fit, free)
+    # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
+    # tests:, the first Brazilian test's
+    load_key, disp_key = cal.load_keys
+    target = {"peak_load_kN": cal.target[load_key], "peak_displacement_mm": cal.target[disp_key]}
+    main_result = best.result["tests"][cal.jump_test] if study.tests else best.result
+    _plot_curves(cal, folder / "curves.png")
+    cracks = plot_cracks(cal.main[1], main_result["run_dir"], folder / "cracks.png",
+                         cal.store.root)
+    n = cal.main[1].specimen.ensemble
     hold = summary["holdout"]
+    stopped = summary["stopped_by"]
     lines = [f"# Calibration of `{study.name}`", "",
              f"Target: peak load {target['peak_load_kN']:.4g} kN at "
              f"{target['peak_displacement_mm']:.4g} mm; objective "
@@ -241,8 +252,8 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
-             f"bound held: load by the {summary['stopped_by']['peak_load_kN']}, displacement "
-             f"by the {summary['stopped_by']['peak_displacement_mm']}), after "
+             f"bound held: load by the {stopped[load_key]}, displacement "
+             f"by the {stopped[disp_key]}), after "
              f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
              f"({summary['wall_s']:.0f} s wall).", "",
              "## Estimate (the Table 4 analogue)", "",
@@ -260,6 +271,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "Intervals propagate the ensemble's and the target's standard errors and the "
               "slopes' errors through the fitted model; a parameter outside the pinned "
               "directions has no interval.", ""]
+    lines += _pinning_lines(summary) + _tests_lines(summary)
     ws = summary.get("with_stiffness")
     if ws:
         pinned = [p for p, ok in ws["identified"].items() if ok]
@@ -269,7 +281,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                   "unit): singular values "
                   + ", ".join(f"{v:.3g}" for v in ws["singular_values"])
                   + f"; identified: {', '.join(pinned) or 'none'}.", ""]
-    v = summary["verified"]
+    v = main_result
     lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
               f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
               f"| verified ({n}-packing mean +- se) | {v['peak_load_kN']:.4g} +- "
@@ -278,7 +290,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(best.result, target, folder / "band.png")
+        _plot_band(main_result, target, folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
@@ -286,12 +298,12 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                   "|---:|---|---:|---:|---|"]
         lines += [f"| {m['seed']} | {m['status']} | {_fmt(m['peak_load_kN'])} | "
                   f"{_fmt(m['peak_displacement_mm'])} | {m['valid']} |"
-                  for m in best.result["members"]]
+                  for m in main_result["members"]]
         lines += ["", "Standard error of the mean peak load against the number of packings "
                   "(the full ensemble's sd / sqrt(n)):", "",
                   "| n | running mean (kN) | se (kN) | se (%) |", "|---:|---:|---:|---:|"]
         lines += [f"| {r['n']} | {r['running_mean_kN']:.4g} | {r['se_kN']:.3g} | "
-                  f"{r['se_percent']:.1f} |" for r in se_against_n(best.result)]
+                  f"{r['se_percent']:.1f} |" for r in se_against_n(main_result)]
         lines.append("")
     jump_runs = sum(1 for s in cal.history if s.kind == "jump")
     lines += ["## The physics jump", "",
@@ -305,14 +317,14 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
                      f"{s.x['tau_c']:.4g} | {_fmt(s.result.get('peak_load_kN'))} | "
                      f"{_fmt(s.result.get('peak_displacement_mm'))} | "
-                     f"{s.errors['peak_load_kN']:.2f} | {s.errors['peak_displacement_mm']:.2f} | "
+                     f"{_fmt(s.errors.get(load_key))} | {_fmt(s.errors.get(disp_key))} | "
                      f"{_fraction(s.result)} |")
     lines += ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
               fit_markdown(fit, free), "![regression](fit.png)", "",
               "## Curves and history", "", "![curves](curves.png)", "",
               "![history](history.png)", ""]
     if study.target.curve:
-        cmp_best = curve_comparison(load_curve(best.result["run_dir"]), study.target.curve,
+        cmp_best = curve_comparison(load_curve(main_result["run_dir"]), study.target.curve,
                                     study.target.error_displacements_mm)
         cmp_init = curve_comparison(load_curve(cal.history[0].result["run_dir"]),
                                     study.target.curve, study.target.error_displacements_mm)
@@ -326,7 +338,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
             lines.append(f"| {k} | {_fmt(cmp_init.get('relative_error_percent', {}).get(k))} | "
                          f"{_fmt(cmp_best.get('relative_error_percent', {}).get(k))} |")
         lines.append("")
-    r = best.result
+    r = main_result
     validity = ("a valid test: the splitting crack started "
                 f"{r.get('initiation_offset_ratio') or 0:.2f} R from the centre and the disc "
                 "split along the loaded diameter" if r.get("valid") else
@@ -336,7 +348,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"their breaking sum), {cracks['shear']} in shear, by the end of the run (the "
               f"load {cal.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
               "", "![cracks](cracks.png)", "",
-              f"Verified run folder: `{best.result['run_dir']}`", ""]
+              f"Verified run folder: `{main_result['run_dir']}`", ""]
     for note in summary.get("notes", []):
         lines += [f"Note: {note}.", ""]
     if summary.get("left_out_not_quasi_static"):
@@ -349,9 +361,16 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         lines += [f"| {n} | {s.kind} | {_fmt(s.result.get('peak_load_kN'))} | "
                   f"{s.result.get('invalid_reason')} |" for n, s in invalid]
         lines.append("")
+    return _finish_report(cal, summary, folder, lines)
+
+
+def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
+    """report.md, summary.json (with the objective recomputed from the verified means) and
+    history.json."""
     (folder / "report.md").write_text("\n".join(lines))
-    summary = {**summary, "objective_check": misfit(summary["verified"], target,
-                                                     study.calibration.objective)}
+    summary = {**summary, "objective_check": misfit(
+        {r: cal.best().result[r] for r in cal.responses}, cal.target,
+        cal.study.calibration.objective)}
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
                                                     default=str))
     with open(folder / "history.json", "w") as fh:
@@ -361,6 +380,56 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                                                              "valid_fraction", "run_dir")}}
                    for s in cal.history], fh, indent=2)
     return folder / "report.md"
+
+
+def _pinning_lines(summary: dict) -> list[str]:
+    """Which measured quantity pins which combination; what an unpinned parameter needs."""
+    pin = summary.get("pinning") or {}
+    lines = []
+    if pin.get("directions"):
+        lines += ["| pinned combination (step units) | singular value | pinned by (share) |",
+                  "|---|---:|---|"]
+        lines += [f"| {d['combination']} | {d['singular_value']:.3g} | "
+                  + ", ".join(f"{q} ({v:.2f})" for q, v in d["pinned_by"].items()) + " |"
+                  for d in pin["directions"]]
+        lines.append("")
+    lines += [f"- {text}" for text in pin.get("needs", {}).values()]
+    return lines + ([""] if pin.get("needs") else [])
+
+
+def _tests_lines(summary: dict) -> list[str]:
+    """Per test and quantity: target, verified and held-out means, errors, consistency."""
+    lines = ["## Every test's quantities", "",
+             "| test | quantity | target +- se | verified +- se | error % | held out +- se | "
+             "error % | consistent |", "|---|---|---:|---:|---:|---:|---:|---|"]
+    for name, test in summary.get("tests", {}).items():
+        for q, row in test["quantities"].items():
+            lines.append(
+                f"| {name} ({test['scene']}) | {q} | {_fmt(row['target'])} +- "
+                f"{_fmt(row['target_se'])} | {_fmt(row['verified'])} +- "
+                f"{_fmt(row['verified_se'])} | {_fmt(row['verified_error_percent'])} | "
+                f"{_fmt(row['holdout'])} +- {_fmt(row['holdout_se'])} | "
+                f"{_fmt(row['holdout_error_percent'])} | {row['consistent']} |")
+    return lines + [""]
+
+
+def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:
+    """The report of a calibration without a splitting test (compression targets alone)."""
+    study = cal.study
+    lines = [f"# Calibration of `{study.name}`", "",
+             f"**Result:** {'converged' if summary['converged'] else 'NOT converged'} after "
+             f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
+             f"({summary['wall_s']:.0f} s wall).", "", "## Estimate", "",
+             "| parameter | unit | estimate | 95 % interval |", "|---|---|---:|---|"]
+    for p in PARAMETERS:
+        iv = summary["interval"].get(p)
+        cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed" if p not in summary["interval"]
+                else "not identified")
+        lines.append(f"| {p} | {PARAMETER_UNITS[p]} | {summary['estimate'][p]:.5g} | {cell} |")
+    lines += ["", *_pinning_lines(summary), *_tests_lines(summary),
+              "## Response coefficients", "", fit_markdown(fit, free), "![regression](fit.png)",
+              "", "![history](history.png)", ""]
+    return _finish_report(cal, summary, folder, lines)
 
 
 def _fmt(v) -> str:

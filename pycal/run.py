@@ -1,14 +1,13 @@
-"""One Brazilian test: render the deck, run it in a worker process, read off the peak.
+"""One test of any scene: render the deck, run it in a worker process, read off the result.
 
 LAMMPS runs through its Python module in a separate process, so a LAMMPS error, a crash or a
 kill cannot take the driver down. The run folder holds the deck, its data file, the log, the
 curve (curve.csv), the broken bonds with their mode (cracks.csv) and result.json.
 
-The peak is the splitting load: the maximum load before the load fell by the study's drop
-fraction (30 % by default: the macroscopic failure). Besides it a result holds the load at the
-first bond failure and at the first 5 % drop, the splitting tensile strength 2 F / (pi D t),
-and whether the test was valid (`validity.py`: where the crack started, whether it split the
-disc along the loaded diameter).
+The scene (`scene.py`: the Brazilian test or uniaxial compression) renders the deck and reads
+the finished curve. The peak is the maximum load before the load fell by the study's drop
+fraction (30 % by default: the macroscopic failure); the scene says what else a lab reads off
+it and whether the test was valid.
 
 Status: `ok` (a maximum, then the load fell by the drop fraction), `no_peak` (reached the
 displacement limit first), `collapsed` (the specimen came apart before the jaws loaded it:
@@ -30,22 +29,21 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .brazilian import with_displacement
+from .curve import read_curve, work_J
 from .lammps_env import lammps_info
-from .render import DECK_NAME, render_deck, template_hash
+from .render import DECK_NAME, template_hash
+from .scene import scene_of
 from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
 from .store import Store, state_hash
 from .study import Study, StudyError
-from .validity import EARLY_SAMPLES, assess
+from .validity import EARLY_SAMPLES
 
-# A run is quasi-static when the platens carry the same load and little of the work done
-# is kinetic: thresholds at the peak, see README "Numerics".
-IMBALANCE_LIMIT = 0.05
-KINETIC_RATIO_LIMIT = 0.01
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
 STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 7
+POSTPROCESS_VERSION = 8
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -57,10 +55,12 @@ def run_state(study: Study) -> dict:
     numerics = asdict(study.numerics)
     for key in ("wall_limit_s", "max_particles"):    # limits, not physics
         numerics.pop(key)
-    return {"specimen": specimen_hash(study.specimen),
+    return {"scene": study.scene, "scene_constants": scene_of(study).constants,
+            "specimen": specimen_hash(study.specimen),
             "density_kg_m3": study.specimen.density_kg_m3,
             "microparameters": study.initial.as_dict(), "loading": asdict(study.loading),
-            "numerics": numerics, "templates": template_hash(),
+            "numerics": numerics,
+            "templates": template_hash(names=scene_of(study).templates),
             "lammps": lammps_info(), "pycal": __version__, "postprocess": POSTPROCESS_VERSION}
 
 
@@ -111,28 +111,6 @@ def _tail(path: Path, lines: int = 15) -> str:
         return ""
 
 
-CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
-                 "specimen_mm", "lateral_mm")
-
-
-def read_curve(folder: Path) -> np.ndarray:
-    """Columns (CURVE_COLUMNS): the platens' displacement (mm), load (kN), the top and bottom
-    jaws' loads (kN), kinetic energy (J), the disc's own diametral shortening and its
-    horizontal diameter's change at mid-height (mm)."""
-    path = folder / "curve.txt"
-    if not path.exists() or path.stat().st_size == 0:
-        return np.empty((0, len(CURVE_COLUMNS)))
-    rows = []
-    for line in path.read_text().splitlines():
-        if line.startswith("#") or not line.strip():
-            continue
-        try:
-            rows.append([float(v) for v in line.split()])
-        except ValueError:
-            rows.append([float("nan")] * len(CURVE_COLUMNS))
-    return np.array(rows, dtype=float).reshape(-1, len(CURVE_COLUMNS))
-
-
 TIMING_SECTIONS = ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other")
 
 
@@ -157,6 +135,8 @@ def _log_facts(folder: Path) -> dict:
                 if m:
                     facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(
                         float, m.groups())
+            elif line.startswith("pycal: discs_left"):
+                facts["discs_left"] = int(float(line.split()[2]))
             elif line.startswith("Loop time of"):
                 m = re.match(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", line)
                 if m:
@@ -257,12 +237,6 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float,
     return np.array(out)
 
 
-def work_J(curve: np.ndarray) -> np.ndarray:
-    """Work done by the platens up to each sample (trapezoidal load x displacement), J."""
-    return np.concatenate([[0.0], np.cumsum(np.diff(curve[:, 0] * 1e-3) * 0.5e3 *
-                                            (curve[1:, 1] + curve[:-1, 1]))])
-
-
 def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: dict):
     if outcome in ("timeout", "killed", "failed"):
         return outcome, message
@@ -301,52 +275,12 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
                        f"{facts.get('max_displacement_mm', 0):.4g} mm")
 
 
-def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
-    """The rise's slope between 10 % and 50 % of the peak load (columns displacement_mm,
-    load_kN): mostly before bonds break, so it scales with E_c (C35: 0.8 of K / E_c per GPa,
-    the early breaks in the window make it depend a little on the strengths too)."""
-    peak = int(np.argmax(curve[:, 1]))
-    rise = curve[: peak + 1]
-    sel = (rise[:, 1] >= 0.1 * curve[peak, 1]) & (rise[:, 1] <= 0.5 * curve[peak, 1])
-    return float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
-
-
-def _summary(curve: np.ndarray) -> dict:
-    if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
-        return {"peak_load_kN": None, "peak_displacement_mm": None,
-                "platen_displacement_mm": None, "specimen_displacement_mm": None,
-                "lateral_expansion_mm": None}
-    peak = int(np.argmax(curve[:, 1]))
-    load, disp = curve[peak, 1], curve[peak, 0]
-    work_to_peak = float(work_J(curve)[peak])
-    # systematic imbalance: the platen loads' means over the last 10 % of the displacement to
-    # the peak (at least 3 samples), so the ringing that each bond break sets off, equal and
-    # opposite on the two platens, does not count as inertia of the loading
-    window = curve[: peak + 1][curve[: peak + 1, 0] >= 0.9 * disp]
-    if len(window) < 3:
-        window = curve[max(0, peak - 2): peak + 1]
-    imbalance = abs(float(np.mean(window[:, 2]) - np.mean(window[:, 3]))) / max(
-        abs(float(np.mean(window[:, 1]))), 1e-30)
-    # kinetic energy while loading: the window's median, so the burst of the split itself (at
-    # the peak sample) does not count as inertia of the loading
-    kinetic_ratio = float(np.median(window[:, 4])) / work_to_peak if work_to_peak > 0 else 0.0
-    slope = initial_slope_kN_per_mm(curve[:, :2])
-    return {"peak_load_kN": float(load), "peak_displacement_mm": float(curve[peak, 5]),
-            "platen_displacement_mm": float(disp),
-            "specimen_displacement_mm": float(curve[peak, 5]),
-            "lateral_expansion_mm": float(curve[peak, 6]),
-            "imbalance_at_peak": float(imbalance), "kinetic_to_work_at_peak": float(kinetic_ratio),
-            "quasi_static": bool(imbalance <= IMBALANCE_LIMIT and
-                                 kinetic_ratio <= KINETIC_RATIO_LIMIT),
-            "initial_slope_kN_per_mm": slope}
-
-
 def _write_csv(path: Path, header: str, rows: np.ndarray, fmt: str = "%.8g") -> None:
     np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt=fmt)
 
 
 def run_study(study: Study, store: Store | None = None, *, packing: Packing | None = None) -> dict:
-    """Run the study's Brazilian test at its initial microparameters (or reuse the stored run)."""
+    """Run the study's test at its initial microparameters (or reuse the stored run)."""
     store = store or Store()
     check_runnable(study)
     key = run_key(study)
@@ -356,11 +290,12 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
                                  study)
     packing = packing or load_packing(study.specimen, store.root)
     scratch = store.scratch(key)
-    ctx = render_deck(study, packing, scratch)
+    scene = scene_of(study)
+    ctx = scene.render(study, packing, scratch)
     start = time.perf_counter()
-    outcome, message = execute(scratch, study.numerics.wall_limit_s)
+    outcome, message = execute(scratch, study.numerics.wall_limit_s, scene.deck_name)
     wall_s = time.perf_counter() - start
-    curve = read_curve(scratch)
+    curve = read_curve(scratch, len(scene.curve_columns))
     facts = _log_facts(scratch)
     facts["mass_kg"] = float(study.specimen.density_kg_m3 * packing.thickness_m * np.pi
                              * np.sum(packing.r_m**2))
@@ -372,17 +307,12 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
               else np.empty((0, 4)))
     for name in ("bonds.dump", "atoms.dump"):        # snapshots served their purpose
         (scratch / name).unlink(missing_ok=True)
-    _write_csv(scratch / "curve.csv", ",".join(CURVE_COLUMNS), curve)
+    _write_csv(scratch / "curve.csv", ",".join(scene.curve_columns), curve)
     _write_csv(scratch / "cracks.csv", "x_mm,y_mm,displacement_mm,mode", cracks)
-    summary = _summary(curve)
-    peak_n = (summary["peak_load_kN"] or 0.0) * 1e3
-    diameter_m, thickness_m = 2 * packing.disc_radius_m, packing.thickness_m
     result = {
-        "status": status, "reason": reason, **summary,
-        "splitting_strength_MPa": 2 * peak_n / (np.pi * diameter_m * thickness_m) / 1e6,
-        **assess(curve, cracks, packing.disc_radius_m * 1e3, status,
-                 summary.get("quasi_static")),
-        "platens": study.loading.platens, "platen_speed_m_s": speed,
+        "status": status, "reason": reason, "scene": scene.name,
+        **scene.read_result(curve, cracks, study, packing, status),
+        "platen_speed_m_s": speed,
         "max_displacement_mm": facts.get("max_displacement_mm"), "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),
@@ -391,6 +321,7 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         "microparameters": study.initial.as_dict(), "timestep_s": dt_s,
         "porosity": round(packing.porosity, 4), "coordination": round(packing.coordination, 3),
         "removed_floaters": packing.removed_floaters, "key": key,
+        "lost_discs": packing.particles - facts.get("discs_left", packing.particles),
         "timing": {k: v for k, v in facts.items() if k.startswith("time_") or k == "loop_s"},
     }
     if status in ("timeout", "killed"):     # transient: record nothing as finished
@@ -399,11 +330,3 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
                                   status, "run_dir": None, "cached": False}, study)
     final = store.commit(scratch, key, result)
     return with_displacement({**result, "run_dir": str(final), "cached": False}, study)
-
-
-def with_displacement(result: dict, study: Study) -> dict:
-    """`peak_displacement_mm` is the displacement the lab measured (`target.displacement`):
-    the disc's own shortening (stored default) or the platens' travel, strips included."""
-    if study.target is not None and study.target.displacement == "platens":
-        return {**result, "peak_displacement_mm": result.get("platen_displacement_mm")}
-    return result

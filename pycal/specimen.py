@@ -1,10 +1,12 @@
-"""The specimen: a quasi-2D bonded disc packing between two loading jaws (or flat platens).
+"""The specimen: a quasi-2D bonded packing, a disc (the Brazilian test) or a rectangle
+(`specimen.width_mm` and `height_mm`: uniaxial compression).
 
 Packing is by radius expansion: particles (radii uniform in the study's range, drawn until
-their area fills the disc to the target porosity) start at random places at 60 % size and
+their area fills the outline to the target porosity) start at random places at 60 % size and
 grow to full size while overlaps are relaxed geometrically (a Jacobi projection, inside the
-circular boundary). A polydisperse 2D packing jams near porosity 0.18; past that the overlaps
-that remain are trimmed from the radii, so the porosity reached is reported, not assumed.
+circular or rectangular boundary). A polydisperse 2D packing jams near porosity 0.18; past that
+the overlaps that remain are trimmed from the radii, so the porosity reached is reported, not
+assumed.
 Every pair closer than `bond_gap_ratio * radius_min` is bonded; a particle with fewer than two
 bonds (a floater) is bonded to its nearest neighbours, and one that has none within reach is
 removed. The packing is stress free by construction (bonds take the packed state as their
@@ -40,14 +42,24 @@ class Packing:
     thickness_m: float
     porosity_target: float
     removed_floaters: int
+    width_m: float = 0.0          # a rectangle's outline (0: the packing is a disc)
+    height_m: float = 0.0
 
     @property
     def particles(self) -> int:
         return len(self.r_m)
 
     @property
+    def is_rectangle(self) -> bool:
+        return self.width_m > 0
+
+    @property
+    def area_m2(self) -> float:
+        return self.width_m * self.height_m if self.is_rectangle else np.pi * self.disc_radius_m**2
+
+    @property
     def porosity(self) -> float:
-        return 1.0 - float(np.sum(np.pi * self.r_m**2)) / (np.pi * self.disc_radius_m**2)
+        return 1.0 - float(np.sum(np.pi * self.r_m**2)) / self.area_m2
 
     @property
     def coordination(self) -> float:
@@ -73,8 +85,9 @@ class Packing:
 
 
 def specimen_hash(spec: Specimen) -> str:
-    """One packing's key: the ensemble size is not part of it (members are cached by seed)."""
-    fields = {k: v for k, v in asdict(spec).items() if k != "ensemble"}
+    """One packing's key: the ensemble size is not part of it (members are cached by seed),
+    nor are the rectangle's fields of a disc (None), so a disc's key is what it always was."""
+    fields = {k: v for k, v in asdict(spec).items() if k != "ensemble" and v is not None}
     state = {"specimen": fields, "packing_version": PACKING_VERSION}
     return hashlib.sha256(json.dumps(state, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -83,18 +96,38 @@ def estimated_particles(spec: Specimen) -> int:
     """Particle count the packing will draw (before trimming), for a size check up front."""
     mean_area = np.pi * (spec.radius_min_mm**2 + spec.radius_min_mm * spec.radius_max_mm
                          + spec.radius_max_mm**2) / 3.0
-    return int((1 - spec.porosity) * np.pi * (spec.diameter_mm / 2) ** 2 / mean_area) + 1
+    return int(_solid_area_mm2(spec) / mean_area) + 1
 
 
-def _draw_radii(rng, spec: Specimen, disc_r: float) -> np.ndarray:
-    target_area = (1.0 - spec.porosity) * np.pi * disc_r**2
+def _solid_area_mm2(spec: Specimen) -> float:
+    """The particles' area the outline holds at the target porosity (the disc's in the order
+    of operations it always had: a last-bit change moves the random stream, so every disc)."""
+    if spec.width_mm is not None:
+        return (1.0 - spec.porosity) * spec.width_mm * spec.height_mm
+    return (1.0 - spec.porosity) * np.pi * (spec.diameter_mm / 2) ** 2
+
+
+def _draw_radii(rng, spec: Specimen) -> np.ndarray:
+    target_area = _solid_area_mm2(spec)
     n_guess = estimated_particles(spec) + 16
     r = rng.uniform(spec.radius_min_mm, spec.radius_max_mm, size=2 * n_guess)
     n = int(np.searchsorted(np.cumsum(np.pi * r**2), target_area)) + 1
     return r[:n]
 
 
-def _relax(x, r, disc_r):
+def _inside(x, rs, outline):
+    """Particles moved back inside the outline: ("disc", R) or ("rectangle", W / 2, H / 2)."""
+    if outline[0] == "rectangle":
+        half = np.array(outline[1:])
+        return np.clip(x, -(half - rs[:, None]), half - rs[:, None])
+    rad = np.linalg.norm(x, axis=1)
+    out = rad + rs > outline[1]
+    x = x.copy()
+    x[out] *= ((outline[1] - rs[out]) / rad[out])[:, None]
+    return x
+
+
+def _relax(x, r, outline):
     """Grow from 60 % size to full size while projecting overlapping pairs apart."""
     n = len(r)
     reach = 2.0 * r.max()
@@ -113,10 +146,7 @@ def _relax(x, r, disc_r):
         dx = np.zeros((n, 2))
         np.add.at(dx, i, -push * w)       # half the overlap a pass: under-relaxed, stable
         np.add.at(dx, j, push * (1 - w))
-        x = x + dx
-        rad = np.linalg.norm(x, axis=1)
-        out = rad + rs > disc_r
-        x[out] *= ((disc_r - rs[out]) / rad[out])[:, None]
+        x = _inside(x + dx, rs, outline)
         if scale == 1.0 and (not len(overlap) or overlap.max() < 1e-4 * r.min()):
             break
     return x
@@ -158,11 +188,17 @@ def _bond(x, r, gap_max, floater_gap):
 def build_packing(spec: Specimen) -> Packing:
     rng = np.random.default_rng(spec.seed)
     disc_r = spec.diameter_mm / 2.0
-    r = _draw_radii(rng, spec, disc_r)
-    rho = np.sqrt(rng.uniform(0, 1, len(r))) * (disc_r - r)
-    theta = rng.uniform(0, 2 * np.pi, len(r))
-    x = np.c_[rho * np.cos(theta), rho * np.sin(theta)]
-    x = _relax(x, r, disc_r)
+    r = _draw_radii(rng, spec)
+    if spec.width_mm is not None:
+        half = np.array([spec.width_mm, spec.height_mm]) / 2.0
+        outline = ("rectangle", *half)
+        x = rng.uniform(-1, 1, (len(r), 2)) * (half - r[:, None])
+    else:
+        outline = ("disc", disc_r)
+        rho = np.sqrt(rng.uniform(0, 1, len(r))) * (disc_r - r)
+        theta = rng.uniform(0, 2 * np.pi, len(r))
+        x = np.c_[rho * np.cos(theta), rho * np.sin(theta)]
+    x = _relax(x, r, outline)
     r = _trim_overlaps(x, r)
     gap_max = spec.bond_gap_ratio * spec.radius_min_mm
     bonds, counts = _bond(x, r, gap_max, FLOATER_REACH * spec.radius_min_mm)
@@ -175,7 +211,8 @@ def build_packing(spec: Specimen) -> Packing:
     order = np.lexsort((bonds[:, 1], bonds[:, 0]))
     return Packing(x_m=x * 1e-3, r_m=r * 1e-3, bonds=bonds[order].astype(np.int64),
                    disc_radius_m=disc_r * 1e-3, thickness_m=spec.thickness_mm * 1e-3,
-                   porosity_target=spec.porosity, removed_floaters=removed)
+                   porosity_target=spec.porosity, removed_floaters=removed,
+                   width_m=(spec.width_mm or 0.0) * 1e-3, height_m=(spec.height_mm or 0.0) * 1e-3)
 
 
 def load_packing(spec: Specimen, store_root: Path) -> Packing:
@@ -188,13 +225,16 @@ def load_packing(spec: Specimen, store_root: Path) -> Packing:
                        disc_radius_m=float(z["disc_radius_m"]),
                        thickness_m=float(z["thickness_m"]),
                        porosity_target=float(z["porosity_target"]),
-                       removed_floaters=int(z["removed_floaters"]))
+                       removed_floaters=int(z["removed_floaters"]),
+                       width_m=float(z["width_m"]) if "width_m" in z else 0.0,
+                       height_m=float(z["height_m"]) if "height_m" in z else 0.0)
     packing = build_packing(spec)
     folder.mkdir(parents=True, exist_ok=True)
     tmp = folder / f".{path.stem}.{os.getpid()}.npz"
     np.savez(tmp, x_m=packing.x_m, r_m=packing.r_m, bonds=packing.bonds,
              disc_radius_m=packing.disc_radius_m, thickness_m=packing.thickness_m,
-             porosity_target=packing.porosity_target, removed_floaters=packing.removed_floaters)
+             porosity_target=packing.porosity_target, removed_floaters=packing.removed_floaters,
+             width_m=packing.width_m, height_m=packing.height_m)
     os.replace(tmp, path)    # atomic: a reader never sees half a file
     return packing
 

@@ -19,6 +19,8 @@ import yaml
 PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c")
 PARAMETER_UNITS = {"E_c": "GPa", "kn_ks": "-", "mu": "-", "sigma_c": "MPa", "tau_c": "MPa"}
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
+SCENES = ("brazilian", "compression")      # the lab tests pycal simulates (scene.py)
+DESIGNS = ("paper", "cheap")               # calibration.design: the sweep's state points
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
@@ -43,6 +45,8 @@ class Specimen:
     seed: int = 1
     bond_gap_ratio: float = 0.1       # bond neighbours closer than this times radius_min
     ensemble: int = 1                 # packings per state point: seeds seed .. seed + N - 1
+    width_mm: float | None = None     # a rectangle (scene: compression) instead of the disc
+    height_mm: float | None = None
 
 
 PLATENS = ("jaws", "flat")
@@ -73,6 +77,8 @@ class Loading:
     max_displacement_mm: float | None = None  # ... or at this jaw displacement; None: ten
                                       # times the expected peak displacement
     strip: Strip | None = None        # packing strips; None: the bearing touches the disc
+    platen_friction: float | None = None  # compression: the platens' friction coefficient
+                                      # (0: lubricated ends); None: the contacts' mu
 
 
 @dataclass(frozen=True)
@@ -115,8 +121,8 @@ class Constraint:
 
 @dataclass(frozen=True)
 class Target:
-    peak_load_kN: float               # the lab's value, or the mean of several specimens'
-    peak_displacement_mm: float
+    peak_load_kN: float | None = None     # the lab's value, or the mean of several specimens'
+    peak_displacement_mm: float | None = None   # (both required of a Brazilian test)
     curve: tuple = ()                 # ((displacement_mm, load_kN), ...), strictly increasing
     error_displacements_mm: tuple = ()
     peak_load_se_kN: float = 0.0      # uncertainty of the target value: the lab's scatter sd
@@ -124,14 +130,21 @@ class Target:
     displacement: str = "specimen"    # which displacement the lab measured: the disc's own
                                       # (an extensometer; the paper's bare rigid platens) or
                                       # "platens" (the crosshead, strips included)
+    quantities: tuple = ()            # further measured quantities: ((key, value, se), ...),
+                                      # e.g. lateral_expansion_mm, or a compression test's
 
     def values(self) -> dict:
-        return {"peak_load_kN": self.peak_load_kN,
-                "peak_displacement_mm": self.peak_displacement_mm}
+        """Every target quantity's value, the splitting test's two first."""
+        out = {k: v for k, v in (("peak_load_kN", self.peak_load_kN),
+                                 ("peak_displacement_mm", self.peak_displacement_mm))
+               if v is not None}
+        return {**out, **{k: v for k, v, _ in self.quantities}}
 
     def errors(self) -> dict:
-        return {"peak_load_kN": self.peak_load_se_kN,
-                "peak_displacement_mm": self.peak_displacement_se_mm}
+        out = {k: se for k, v, se in (("peak_load_kN", self.peak_load_kN, self.peak_load_se_kN),
+                                      ("peak_displacement_mm", self.peak_displacement_mm,
+                                       self.peak_displacement_se_mm)) if v is not None}
+        return {**out, **{k: se for k, _, se in self.quantities}}
 
 
 @dataclass(frozen=True)
@@ -143,6 +156,13 @@ class Calibration:
     holdout: int = 0                  # fresh packings for the held-out check (0: the ensemble's N)
     require_valid: bool = False       # exit 1 when the estimate is valid on fewer than 3 of 4
                                       # packings (VALID_FRACTION_REQUIRED)
+    verify_packings: int = 0          # packings the estimate is verified on (0: the ensemble's N,
+                                      # which the sweep uses)
+    precision_percent: float = 0.0    # > 0: verify and hold out in batches of BATCH_PACKINGS
+                                      # until the 95 % half-width of the mean load is within it
+    max_packings: int = 48            # ... or this many packings are in (each of the two)
+    design: str = "paper"             # the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap
+                                      # (X0, +-D; a slope counts when |slope| >= 2 se)
 
 
 @dataclass(frozen=True)
@@ -158,6 +178,10 @@ class Study:
     constraints: tuple = ()
     target: Target | None = None
     calibration: Calibration = Calibration()
+    scene: str = "brazilian"          # brazilian | compression
+    tests: tuple = ()                 # several tests of one material: ((name, Study), ...),
+                                      # each with its own scene, specimen, loading and target;
+                                      # empty for a single-test study (this study is the test)
 
     @property
     def folder(self) -> Path:
@@ -175,6 +199,10 @@ class Study:
 
     def with_microparameters(self, **values) -> Study:
         return replace(self, initial=replace(self.initial, **values))
+
+    def named_tests(self) -> list[tuple[str | None, Study]]:
+        """The tests a calibration runs: (name, study) pairs; one unnamed for a single test."""
+        return list(self.tests) if self.tests else [(None, self)]
 
 
 # ---- validation ----------------------------------------------------------------------------
@@ -224,13 +252,15 @@ _SECTION_RULES = {
         "porosity": dict(lo=0, hi=1, open_lo=True, open_hi=True),
         "density_kg_m3": dict(positive=True), "seed": dict(integer=True, nonnegative=True),
         "bond_gap_ratio": dict(nonnegative=True, hi=1.0),
-        "ensemble": dict(integer=True, lo=1, hi=64)}),
+        "ensemble": dict(integer=True, lo=1, hi=64),
+        "width_mm": dict(positive=True), "height_mm": dict(positive=True)}),
     "loading": (Loading, {
         "platens": dict(choices=PLATENS),
         "jaw_radius_ratio": dict(lo=1, open_lo=True),
         "platen_speed_m_s": dict(positive=True), "transit_times": dict(positive=True),
         "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
-        "max_displacement_mm": dict(positive=True), "strip": None}),
+        "max_displacement_mm": dict(positive=True), "strip": None,
+        "platen_friction": dict(nonnegative=True)}),
     "numerics": (Numerics, {
         "timestep_factor": dict(positive=True), "local_damping": dict(lo=0, hi=1, open_hi=True),
         "bond_damping": dict(nonnegative=True, hi=1.0),
@@ -241,8 +271,8 @@ _SECTION_RULES = {
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
                     "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),
                     "tau_c": dict(positive=True)}
-_TOP_KEYS = {"name", "specimen", "loading", "numerics", "initial", "steps", "fixed",
-             "constraints", "target", "calibration"}
+_TOP_KEYS = {"name", "scene", "tests", "specimen", "loading", "numerics", "initial", "steps",
+             "fixed", "constraints", "target", "calibration"}
 
 
 def _mapping(file, key, value) -> dict:
@@ -266,6 +296,37 @@ def _section(file, name, raw):
         else:
             values[key] = _number(file, f"{name}.{key}", value, **rules[key])
     return cls(**values)
+
+
+# the compression scene's loading rate: 160 transit times of the specimen's height (at 40 the
+# platens' loads differed by 23 % at the peak on a 40 x 80 mm rectangle, README "Compression")
+COMPRESSION_TRANSIT_TIMES = 160.0
+
+
+def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loading: dict):
+    """The scene's own rules for its specimen and loading: a compression test is a rectangle
+    between flat platens; the Brazilian test a disc, whose bearings have no platen_friction."""
+    if scene == "brazilian":
+        for key in ("width_mm", "height_mm"):
+            if getattr(specimen, key) is not None:
+                raise StudyError(file, f"specimen.{key}", "a Brazilian test is a disc "
+                                 "(diameter_mm): give scene: compression for a rectangle")
+        if loading.platen_friction is not None:
+            raise StudyError(file, "loading.platen_friction", "only the compression scene "
+                             "takes it (the Brazilian bearings' friction is mu)")
+        return specimen, loading
+    for key in ("width_mm", "height_mm"):
+        if getattr(specimen, key) is None:
+            raise StudyError(file, f"specimen.{key}", "missing required key: a compression "
+                             "specimen is a rectangle")
+    if loading.strip is not None:
+        raise StudyError(file, "loading.strip", "the compression scene has no packing strips")
+    if raw_loading.get("platens", "flat") != "flat":
+        raise StudyError(file, "loading.platens", "a compression test is loaded by flat "
+                         f"platens, got {raw_loading['platens']!r}")
+    transit = (loading.transit_times if "transit_times" in raw_loading
+               else COMPRESSION_TRANSIT_TIMES)
+    return specimen, replace(loading, platens="flat", transit_times=transit)
 
 
 def _strip(file, raw) -> Strip | None:
@@ -423,40 +484,77 @@ def _target_value(file, key, raw, sd_raw, sd_key) -> tuple[float, float]:
     return value, (0.0 if sd_raw is None else _number(file, sd_key, sd_raw, nonnegative=True))
 
 
-def _target(file, raw, folder: Path) -> Target | None:
+# what a target may name, per scene (each with its lab scatter under unit_key(key, "sd")); the
+# Brazilian test needs its two, a compression test any one or more of its four
+TARGET_QUANTITIES = {
+    "brazilian": ("peak_load_kN", "peak_displacement_mm", "lateral_expansion_mm"),
+    "compression": ("peak_stress_MPa", "axial_strain_at_peak", "youngs_modulus_GPa",
+                    "poisson_ratio")}
+REQUIRED_TARGETS = {"brazilian": ("peak_load_kN", "peak_displacement_mm"), "compression": ()}
+_CURVE_KEYS = ("displacement", "curve", "error_displacements_mm")   # the splitting test's
+
+
+def unit_key(quantity: str, tag: str) -> str:
+    """`tag` put before the unit, which stays last: peak_load_kN -> peak_load_sd_kN,
+    initial_slope_kN_per_mm -> initial_slope_se_kN_per_mm, poisson_ratio -> poisson_ratio_sd."""
+    for unit in ("_kN_per_mm", "_kN", "_mm", "_MPa", "_GPa"):
+        if quantity.endswith(unit):
+            return f"{quantity[: -len(unit)]}_{tag}{unit}"
+    return f"{quantity}_{tag}"
+
+
+def target_keys(scene: str) -> tuple:
+    """The keys a scene's target section may hold."""
+    keys = [k for q in TARGET_QUANTITIES[scene] for k in (q, unit_key(q, "sd"))]
+    return (*keys, *(_CURVE_KEYS if scene == "brazilian" else ()))
+
+
+def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "target"
+            ) -> Target | None:
     if raw is None:
         return None
-    raw = _mapping(file, "target", raw)
-    known = {*_TARGET_KEYS, "error_displacements_mm"}
+    raw = _mapping(file, where, raw)
+    known = target_keys(scene)
     for key in raw:
         if key not in known:
-            raise StudyError(file, f"target.{key}", f"unknown key; known: {', '.join(known)}")
-    for key in ("peak_load_kN", "peak_displacement_mm"):
+            raise StudyError(file, f"{where}.{key}", f"unknown key for a {scene} test; known: "
+                                                     f"{', '.join(known)}")
+    for key in REQUIRED_TARGETS[scene]:
         if key not in raw:
-            raise StudyError(file, f"target.{key}", "missing required key")
+            raise StudyError(file, f"{where}.{key}", "missing required key")
+    given = [q for q in TARGET_QUANTITIES[scene] if q in raw]
+    if not given:
+        raise StudyError(file, where, "names no quantity; give one or more of "
+                                      f"{', '.join(TARGET_QUANTITIES[scene])}")
+    for q in TARGET_QUANTITIES[scene]:
+        if q not in raw and unit_key(q, "sd") in raw:
+            raise StudyError(file, f"{where}.{unit_key(q, 'sd')}", f"a scatter without its value "
+                                                                   f"{where}.{q}")
+    measured = {q: _target_value(file, f"{where}.{q}", raw[q], raw.get(unit_key(q, "sd")),
+                                 f"{where}.{unit_key(q, 'sd')}") for q in given}
+    extra = tuple((q, *measured[q]) for q in given
+                  if q not in ("peak_load_kN", "peak_displacement_mm"))
+    if scene != "brazilian":
+        return Target(quantities=extra)
     curve = ()
     if raw.get("curve") is not None:
         if not isinstance(raw["curve"], str):
-            raise StudyError(file, "target.curve", "must be a path to a CSV file")
-        curve = read_curve_csv((folder / raw["curve"]).resolve(), file, "target.curve")
+            raise StudyError(file, f"{where}.curve", "must be a path to a CSV file")
+        curve = read_curve_csv((folder / raw["curve"]).resolve(), file, f"{where}.curve")
     errs = raw.get("error_displacements_mm") or []
     if not isinstance(errs, list):
-        raise StudyError(file, "target.error_displacements_mm", "must be a list of numbers")
-    load, load_se = _target_value(file, "target.peak_load_kN", raw["peak_load_kN"],
-                                  raw.get("peak_load_sd_kN"), "target.peak_load_sd_kN")
-    disp, disp_se = _target_value(file, "target.peak_displacement_mm",
-                                  raw["peak_displacement_mm"], raw.get("peak_displacement_sd_mm"),
-                                  "target.peak_displacement_sd_mm")
+        raise StudyError(file, f"{where}.error_displacements_mm", "must be a list of numbers")
     displacement = raw.get("displacement", "specimen")
     if displacement not in DISPLACEMENTS:
-        raise StudyError(file, "target.displacement", f"must be one of "
+        raise StudyError(file, f"{where}.displacement", f"must be one of "
                          f"{', '.join(DISPLACEMENTS)}, got {displacement!r}")
+    (load, load_se), (disp, disp_se) = measured["peak_load_kN"], measured["peak_displacement_mm"]
     return Target(
         peak_load_kN=load, peak_displacement_mm=disp, curve=curve, displacement=displacement,
         error_displacements_mm=tuple(
-            _number(file, f"target.error_displacements_mm[{i}]", v, positive=True)
+            _number(file, f"{where}.error_displacements_mm[{i}]", v, positive=True)
             for i, v in enumerate(errs)),
-        peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se)
+        peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se, quantities=extra)
 
 
 def _calibration(file, raw) -> Calibration:
@@ -466,13 +564,18 @@ def _calibration(file, raw) -> Calibration:
     for key, value in raw.items():
         if key not in known:
             raise StudyError(file, f"calibration.{key}", f"unknown key; known: {', '.join(known)}")
-        if key == "objective":
-            if value not in ("relative", "paper"):
-                raise StudyError(file, "calibration.objective",
-                                 f"must be 'relative' or 'paper', got {value!r}")
+        if key in ("objective", "design"):
+            allowed = ("relative", "paper") if key == "objective" else DESIGNS
+            if value not in allowed:
+                raise StudyError(file, f"calibration.{key}", f"must be one of "
+                                 f"{', '.join(allowed)}, got {value!r}")
             out[key] = value
-        elif key in ("iterations", "holdout"):
+        elif key in ("iterations", "holdout", "verify_packings"):
             out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=0)
+        elif key == "max_packings":
+            out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=2, hi=256)
+        elif key == "precision_percent":
+            out[key] = _number(file, f"calibration.{key}", value, nonnegative=True, hi=100)
         elif key == "require_valid":
             if not isinstance(value, bool):
                 raise StudyError(file, "calibration.require_valid",
@@ -488,11 +591,11 @@ def _calibration(file, raw) -> Calibration:
 # --set NAME=VALUE reaches every scalar field of the study by its dotted path (a bare
 # microparameter is initial.NAME); these take text, calibration.require_valid true or false,
 # the rest numbers
-WORD_FIELDS = {"name", "loading.platens", "calibration.objective", "target.displacement",
-               "target.curve"}
+WORD_FIELDS = {"name", "scene", "loading.platens", "calibration.objective", "calibration.design",
+               "target.displacement", "target.curve"}
 FLAG_FIELDS = {"calibration.require_valid"}
-_TARGET_KEYS = ("peak_load_kN", "peak_displacement_mm", "peak_load_sd_kN",
-                "peak_displacement_sd_mm", "displacement", "curve")
+_TARGET_KEYS = tuple(dict.fromkeys(k for scene in TARGET_QUANTITIES for k in target_keys(scene)
+                                   if k != "error_displacements_mm"))
 
 
 def _settable(section: str) -> tuple:
@@ -537,8 +640,8 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
             raise StudyError("--set", item, "must be NAME=VALUE")
         name, text = (s.strip() for s in item.split("=", 1))
         name = _override_key(name)
-        if name == "name":
-            raw["name"] = text
+        if name in ("name", "scene"):
+            raw[name] = text
             continue
         section, _, key = name.rpartition(".")
         if key not in _settable(section):
@@ -600,28 +703,66 @@ def _override_key(name: str) -> str:
     return f"initial.{name}" if name in PARAMETERS else name
 
 
-def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
-    name = raw.get("name", path.resolve().parent.name)
-    if not isinstance(name, str) or not NAME_PATTERN.match(name):
-        raise StudyError(path, "name", "must be 1-64 characters of letters, digits, '_', '.', "
-                                       f"'-', got {name!r}")
+_TEST_KEYS = ("scene", "specimen", "loading", "target")   # a test's own; the rest is shared
+
+
+def _test(path: Path, raw: dict) -> dict:
+    """One test's scene, specimen, loading and target, each judged by the scene's rules."""
+    scene = raw.get("scene", "brazilian")
+    if scene not in SCENES:
+        raise StudyError(path, "scene", f"must be one of {', '.join(SCENES)}, got {scene!r}")
     specimen = _section(path, "specimen", raw.get("specimen"))
+    loading = _section(path, "loading", raw.get("loading"))
+    specimen, loading = _scene_specimen(path, scene, specimen, loading,
+                                        _mapping(path, "loading", raw.get("loading")))
     if specimen.radius_min_mm > specimen.radius_max_mm:
         raise StudyError(path, "specimen.radius_min_mm", "radius range is backwards: "
                          f"radius_min_mm {specimen.radius_min_mm} > radius_max_mm "
                          f"{specimen.radius_max_mm}")
-    if specimen.radius_max_mm * 4 > specimen.diameter_mm:
-        raise StudyError(path, "specimen.radius_max_mm", "particles too large for the disc "
-                         "(need diameter_mm >= 4 radius_max_mm)")
-    loading = _section(path, "loading", raw.get("loading"))
+    smallest = min(specimen.width_mm, specimen.height_mm) if scene == "compression" else \
+        specimen.diameter_mm
+    if specimen.radius_max_mm * 4 > smallest:
+        what = "width_mm and height_mm" if scene == "compression" else "diameter_mm"
+        raise StudyError(path, "specimen.radius_max_mm", f"particles too large for the "
+                         f"specimen (need {what} >= 4 radius_max_mm)")
     if loading.strip is not None and loading.strip.width_mm > specimen.diameter_mm:
         raise StudyError(path, "loading.strip.width_mm", f"{loading.strip.width_mm:g} mm is "
                          f"wider than the disc ({specimen.diameter_mm:g} mm)")
-    numerics = _section(path, "numerics", raw.get("numerics"))
-    if "initial" not in raw:
-        raise StudyError(path, "initial", "missing required key")
-    initial = Microparameters(**_parameters(path, "initial", raw["initial"], required=True))
+    return {"scene": scene, "specimen": specimen, "loading": loading,
+            "target": _target(path, raw.get("target"), path.parent, scene)}
 
+
+def _tests(path: Path, raw) -> dict:
+    """`tests:`: test name -> its scene, specimen, loading and target (faults keyed
+    tests.NAME.KEY)."""
+    raw = _mapping(path, "tests", raw)
+    if not raw:
+        raise StudyError(path, "tests", "names no test; give NAME: {scene, specimen, loading, "
+                                        "target} for each")
+    out = {}
+    for name, test in raw.items():
+        if not isinstance(name, str) or not NAME_PATTERN.match(name):
+            raise StudyError(path, f"tests.{name}", "a test's name must be 1-64 characters of "
+                                                    "letters, digits, '_', '.', '-'")
+        test = _mapping(path, f"tests.{name}", test)
+        for key in test:
+            if key not in _TEST_KEYS:
+                raise StudyError(path, f"tests.{name}.{key}", f"unknown key; a test holds "
+                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
+        if "target" not in test:
+            raise StudyError(path, f"tests.{name}.target", "missing required key: a test of a "
+                                                           "calibration needs its target")
+        try:
+            out[name] = _test(path, test)
+        except StudyError as exc:
+            raise StudyError(exc.file, f"tests.{name}.{exc.key}", exc.message) from None
+    return out
+
+
+def _steps_and_fixed(path: Path, raw: dict, file_raw: dict, initial: Microparameters):
+    """`steps` (positive) and `fixed`, judged together against the file's own initial values:
+    a --set of an initial value (e.g. mu=1.24 to run at the fixed value) must not make them
+    invalid."""
     steps = _parameters(path, "steps", raw.get("steps"), required=False,
                         rules={p: {} for p in PARAMETERS})
     for p, v in steps.items():
@@ -630,8 +771,6 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
         if v < 0:
             raise StudyError(path, f"steps.{p}", f"step must be positive, got {v}")
     fixed = _parameters(path, "fixed", raw.get("fixed"), required=False)
-    # steps and fixed values are judged against the file's own initial values: a --set of
-    # an initial value (e.g. mu=1.24 to run at the fixed value) must not make them invalid
     file_initial = {**initial.as_dict(), **{k: v for k, v in _mapping(
         path, "initial", file_raw.get("initial")).items() if k in PARAMETERS}}
     for p in fixed:
@@ -643,12 +782,44 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
             raise StudyError(path, f"steps.{p}", f"{p} is fixed at {fixed[p]} but starts at "
                              f"{file_initial[p]}: give it a step so its coefficient can be "
                              "measured, or fix it at its initial value")
-    raw_constraints = raw.get("constraints") or []
-    if not isinstance(raw_constraints, list):
+    return steps, fixed
+
+
+def _constraints(path: Path, raw) -> tuple:
+    raw = raw or []
+    if not isinstance(raw, list):
         raise StudyError(path, "constraints", "must be a list of inequalities")
-    constraints = tuple(parse_constraint(c, path, f"constraints[{i}]")
-                        for i, c in enumerate(raw_constraints))
-    return Study(path=path, name=name, specimen=specimen, loading=loading, numerics=numerics,
-                 initial=initial, steps=steps, fixed=fixed, constraints=constraints,
-                 target=_target(path, raw.get("target"), path.parent),
-                 calibration=_calibration(path, raw.get("calibration")))
+    return tuple(parse_constraint(c, path, f"constraints[{i}]") for i, c in enumerate(raw))
+
+
+def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
+    name = raw.get("name", path.resolve().parent.name)
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        raise StudyError(path, "name", "must be 1-64 characters of letters, digits, '_', '.', "
+                                       f"'-', got {name!r}")
+    if "tests" in raw:
+        for key in _TEST_KEYS:
+            if key in raw:
+                raise StudyError(path, key, "a study with tests: gives its scene, specimen, "
+                                 "loading and target per test (tests.NAME.KEY)")
+        tests = _tests(path, raw["tests"])
+    else:
+        tests = {}
+    # the study's own scene, specimen, loading and target: its first Brazilian test's (the
+    # one its physics jump and its report's curves are of), else its first test's
+    own = (next((t for t in tests.values() if t["scene"] == "brazilian"),
+                next(iter(tests.values()))) if tests else _test(path, raw))
+    numerics = _section(path, "numerics", raw.get("numerics"))
+    if "initial" not in raw:
+        raise StudyError(path, "initial", "missing required key")
+    initial = Microparameters(**_parameters(path, "initial", raw["initial"], required=True))
+
+    steps, fixed = _steps_and_fixed(path, raw, file_raw, initial)
+    constraints = _constraints(path, raw.get("constraints"))
+    study = Study(path=path, name=name, numerics=numerics, initial=initial, steps=steps,
+                  fixed=fixed, constraints=constraints,
+                  calibration=_calibration(path, raw.get("calibration")), **own)
+    # each test is a study of its own (the shared sections with its scene, specimen, loading
+    # and target), named STUDY.TEST; the study itself carries the first test's
+    return replace(study, tests=tuple((t, replace(study, name=f"{name}.{t}", **parts))
+                                      for t, parts in tests.items()))

@@ -1,23 +1,19 @@
 """The one-at-a-time sweep: X0, X0 +- dX, X0 +- 2 dX per swept parameter, the others at X0.
 
-A sweep is a list of state points plus the table gathered from their run folders. Runs go to a
-local pool (threads: each run is already its own LAMMPS process) or to a Dask distributed
-scheduler. Every finished run lands in the store as it finishes, so an interrupted sweep that
-is run again computes only what is missing; a failed run is a row with its status.
+A sweep is a list of state points plus the table gathered from their run folders; the runs go
+through `execution.py` (a local pool or Dask). Every finished run lands in the store as it
+finishes, so an interrupted sweep that is run again computes only what is missing; a failed run
+is a row with its status.
 """
 
 from __future__ import annotations
 
 import csv
 import os
-import sys
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-from tqdm import tqdm
-
-from .run import check_runnable, run_study
-from .specimen import load_packing
+from .ensemble import run_ensembles
+from .run import check_runnable
 from .store import Store, state_hash
 from .study import PARAMETERS, Study, StudyError
 
@@ -29,11 +25,19 @@ MEMBER_COLUMNS = [*PARAMETERS, "seed", "status", "peak_load_kN", "peak_displacem
                   "run_dir"]
 
 
-def design(center: dict, steps: dict, swept: list[str]) -> list[dict]:
-    """The 4k+1 state points around `center` (the centre shared), in a fixed order."""
+# calibration.design: the steps from the centre each swept parameter takes. The paper's 4k+1
+# points, or the cheap 2k+1 (X0 +- D: with common seeds a slope's error is small against a
+# mean's, so two points a side buy little; benchmarks/precision.py measures it)
+DESIGN_OFFSETS = {"paper": (-2, -1, 1, 2), "cheap": (-1, 1)}
+
+
+def design(center: dict, steps: dict, swept: list[str],
+           offsets: tuple = DESIGN_OFFSETS["paper"]) -> list[dict]:
+    """The state points around `center` (the centre shared), in a fixed order: each swept
+    parameter at center + k step for k in `offsets`, the others at the centre."""
     points = [dict(center)]
     for p in swept:
-        for k in (-2, -1, 1, 2):
+        for k in offsets:
             x = dict(center)
             x[p] = center[p] + k * steps[p]
             points.append(x)
@@ -49,82 +53,20 @@ def check_design(study: Study, points: list[dict]) -> None:
                                  f"the physical range of {p}: use a smaller step")
 
 
-def check_scheduler(address: str, timeout_s: float) -> None:
-    """Refuse, in one line, a Dask scheduler that cannot be reached within `timeout_s`."""
-    from dask.distributed import Client
-
-    try:
-        Client(address, timeout=f"{timeout_s}s").close()
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise RuntimeError(f"cannot reach the Dask scheduler at {address} within {timeout_s:g} s "
-                           f"({type(exc).__name__}); start it (dask scheduler) or drop "
-                           "--scheduler to run on this machine's cores") from None
-
-
-def run_one(study: Study, store_root: str) -> dict:
-    """One run (a picklable task for Dask)."""
-    return run_study(study, Store(store_root))
-
-
-def run_studies(studies: list[Study], store: Store, *, workers: int | None = None,
-                scheduler: str | None = None, progress: bool = True,
-                label: str = "runs") -> list[dict]:
-    """Run every study at its initial values; results in the order given."""
-    for spec in {s.specimen for s in studies}:     # build each packing once, before the pool
-        load_packing(spec, store.root)
-    results: list[dict | None] = [None] * len(studies)
-    # a progress bar on a terminal only: piped or logged output stays free of its redraws
-    bar = tqdm(total=len(studies), desc=label, unit="run", leave=False,
-               disable=not progress or not sys.stderr.isatty())
-    root = str(store.root)
-    if scheduler:
-        from dask.distributed import Client
-        from dask.distributed import as_completed as completed
-
-        pool = Client(scheduler)
-
-        def submit(s):
-            return pool.submit(run_one, s, root, pure=False)
-    else:
-        completed = as_completed
-        pool = ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1)
-
-        def submit(s):
-            return pool.submit(run_one, s, root)
-    with pool:
-        futures = {submit(s): i for i, s in enumerate(studies)}
-        for fut in completed(futures):
-            i = futures[fut]
-            results[i] = _safe_result(fut.result, studies[i].initial.as_dict())
-            bar.update()
-    bar.close()
-    return results
-
-
 def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,
                scheduler: str | None = None, progress: bool = True,
                label: str = "sweep") -> list[dict]:
     """Run the study at every point of microparameters, each on the study's ensemble of
     packings; ensemble results in the order of `points`."""
-    from .ensemble import run_ensembles
-
     check_runnable(study)
     return run_ensembles([study.with_microparameters(**x) for x in points], store,
                          workers=workers, scheduler=scheduler, progress=progress, label=label)
 
 
-def _safe_result(get, x: dict) -> dict:
-    try:
-        return get()
-    except Exception as exc:       # noqa: BLE001 - one broken point must not stop the others
-        return {"status": "failed", "reason": f"{type(exc).__name__}: {exc}",
-                "peak_load_kN": None, "peak_displacement_mm": None, "wall_s": None,
-                "run_dir": None, "microparameters": x, "cached": False}
-
-
-def table_rows(points: list[dict], results: list[dict]) -> list[dict]:
-    """One row per state point: the ensemble means with their standard errors."""
-    return [{**x, **{k: r.get(k) for k in TABLE_COLUMNS if k not in x},
+def table_rows(points: list[dict], results: list[dict], extra: tuple = ()) -> list[dict]:
+    """One row per state point: the ensemble means with their standard errors (and the
+    `extra` keys: a joint calibration's stacked quantities)."""
+    return [{**x, **{k: r.get(k) for k in (*TABLE_COLUMNS, *extra) if k not in x},
              "ensemble": r.get("ensemble", 1)} for x, r in zip(points, results, strict=True)]
 
 
@@ -146,9 +88,11 @@ def write_table(path: Path, rows: list[dict], columns: list[str] = TABLE_COLUMNS
 
 
 def sweep_folder(study: Study, store: Store, center: dict, steps: dict) -> Path:
-    key = state_hash({"name": study.name, "center": center, "steps": steps,
-                      "swept": study.swept(), "seeds": [study.specimen.seed,
-                                                       study.specimen.ensemble]})
+    state = {"name": study.name, "center": center, "steps": steps, "swept": study.swept(),
+             "seeds": [study.specimen.seed, study.specimen.ensemble]}
+    if study.calibration.design != "paper":       # the paper's keys stay what they were
+        state["design"] = study.calibration.design
+    key = state_hash(state)
     return store.root / "sweeps" / f"{study.name}-{key[:10]}"
 
 
@@ -156,7 +100,8 @@ def sweep(study: Study, store: Store, *, workers: int | None = None,
           scheduler: str | None = None, progress: bool = True) -> tuple[Path, list[dict]]:
     """The study's sweep around its initial values; returns (table path, rows)."""
     center = study.initial.as_dict()
-    points = design(center, study.steps, study.swept())
+    points = design(center, study.steps, study.swept(),
+                    DESIGN_OFFSETS[study.calibration.design])
     check_design(study, points)
     results = run_points(study, points, store, workers=workers, scheduler=scheduler,
                          progress=progress)

@@ -11,9 +11,9 @@ import pytest
 
 from pycal import run as run_module
 from pycal.bench import with_field
+from pycal.execution import run_studies
 from pycal.run import run_study
 from pycal.store import Store
-from pycal.sweep import run_studies
 
 from .conftest import SMALL, pycal
 

@@ -16,6 +16,7 @@ from pycal.render import (
     num,
     render_deck,
 )
+from pycal.scene import scene_of
 from pycal.specimen import load_packing
 from pycal.study import load_study
 
@@ -36,12 +37,15 @@ DECKS = sorted((SMALL.parent.parent).glob("*/study.yaml"))
 @pytest.mark.parametrize("study_path", DECKS, ids=[p.parent.name for p in DECKS])
 def test_checked_in_deck_matches_fresh_render(study_path, store, tmp_path):
     study = load_study(study_path)
-    render_deck(study, load_packing(study.specimen, store.root), tmp_path)
-    for name in (DECK_NAME, DATA_NAME, BONDS_NAME):
-        shipped = (study_path.parent / name).read_text()
-        assert shipped == (tmp_path / name).read_text(), (
-            f"{study_path.parent / name} is stale: re-render with "
-            f"`pycal render {study_path} -o {study_path.parent}`")
+    for test_name, test in study.named_tests():     # a study with tests: one folder each
+        where = "" if test_name is None else test_name
+        scene = scene_of(test)
+        scene.render(test, load_packing(test.specimen, store.root), tmp_path / where)
+        for name in (scene.deck_name, DATA_NAME, BONDS_NAME):
+            shipped = (study_path.parent / where / name).read_text()
+            assert shipped == (tmp_path / where / name).read_text(), (
+                f"{study_path.parent / where / name} is stale: re-render with "
+                f"`pycal render {study_path} -o {study_path.parent}`")
 
 
 def test_missing_value_is_an_error_not_an_empty_string(small_study, store):

@@ -128,6 +128,25 @@ CASES = {
                            "target.peak_load_sd_kN", "not both"),
     "negative lab scatter": (_set(["target", "peak_load_sd_kN"], -1.0),
                              "target.peak_load_sd_kN", "negative"),
+    "unknown scene": (_set(["scene"], "triaxial"), "scene", "one of brazilian, compression"),
+    "a disc with a rectangle's width": (_set(["specimen", "width_mm"], 20.0),
+                                        "specimen.width_mm", "scene: compression"),
+    "platen friction on the Brazilian test": (_set(["loading", "platen_friction"], 0.0),
+                                              "loading.platen_friction", "compression"),
+    "compression without a height": (lambda r: r.update(scene="compression", specimen={
+        **r["specimen"], "width_mm": 20.0}), "specimen.height_mm", "missing"),
+    "compression between jaws": (lambda r: r.update(scene="compression", specimen={
+        **r["specimen"], "width_mm": 20.0, "height_mm": 40.0}), "loading.platens", "flat"),
+    "compression with a strip": (lambda r: r.update(scene="compression", specimen={
+        **r["specimen"], "width_mm": 20.0, "height_mm": 40.0}, loading={
+            "platens": "flat", "strip": {"thickness_mm": 3.2, "width_mm": 10.0,
+                                         "modulus_GPa": 0.27}}), "loading.strip", "no packing"),
+    "negative platen friction": (lambda r: r.update(scene="compression", specimen={
+        **r["specimen"], "width_mm": 20.0, "height_mm": 40.0}, loading={
+            "platens": "flat", "platen_friction": -0.1}), "loading.platen_friction", "negative"),
+    "compression specimen narrower than four radii": (lambda r: r.update(
+        scene="compression", specimen={**r["specimen"], "width_mm": 5.0, "height_mm": 40.0},
+        loading={"platens": "flat"}), "specimen.radius_max_mm", "width_mm and height_mm"),
 }
 
 

@@ -1,0 +1,72 @@
+"""Precision per minute: the C35 calibration over a grid of sweep designs and packing counts.
+
+    PYCAL_RUNS=/tmp/precision python benchmarks/precision.py [--workers 2] [--quick]
+
+Grid: design paper or cheap; sweep packings 4 or 8; verification and hold-out packings 8, 16,
+or sequential to +-5 % (95 %) in batches of four, at most 48 each. Every configuration
+calibrates decks/c35 (strips, jaws, its target) in one shared store, so runs that two
+configurations share are computed once; the table's "fresh wall" is what the configuration
+would take alone on a fresh store: the wall time of every LAMMPS run it used, over the
+workers (the driver's own overhead, a few seconds, is not in it). Prints runs, fresh wall,
+the estimate, the 95 % half-widths of the verified and held-out mean load, the held-out error,
+whether the held-out mean is consistent, and the valid fractions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+from pathlib import Path
+
+from pycal.calibrate import Calibration
+from pycal.store import Store
+from pycal.study import load_study
+
+C35 = Path(__file__).resolve().parent.parent / "decks" / "c35" / "study.yaml"
+PACKINGS = {"8": ["calibration.verify_packings=8", "calibration.holdout=8"],
+            "16": ["calibration.verify_packings=16", "calibration.holdout=16"],
+            "seq 5 %": ["calibration.verify_packings=8", "calibration.holdout=8",
+                        "calibration.precision_percent=5", "calibration.max_packings=48"]}
+
+
+def fresh_wall_s(used: set, workers: int) -> float:
+    total = 0.0
+    for run_dir in used:
+        path = Path(run_dir) / "result.json"
+        if path.exists():
+            total += json.loads(path.read_text()).get("wall_s") or 0.0
+    return total / workers
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--quick", action="store_true", help="cheap design, 4 packings only")
+    args = parser.parse_args()
+    store = Store()
+    designs = ["cheap"] if args.quick else ["paper", "cheap"]
+    sweeps = ["4"] if args.quick else ["4", "8"]
+    print("| design | sweep packings | verify / hold-out | runs | fresh wall (s) | E_c | "
+          "sigma_c | verified load (kN) | +-95 % | held out (kN) | +-95 % | held-out error "
+          "| consistent | valid (verified, held out) |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
+    for design, sweep, packings in itertools.product(designs, sweeps, PACKINGS):
+        overrides = [f"calibration.design={design}", f"specimen.ensemble={sweep}",
+                     *PACKINGS[packings]]
+        cal = Calibration(load_study(C35, overrides), store, workers=args.workers,
+                          progress=False)
+        s = cal.run()
+        v, h = s["verified"], s["holdout"]
+        p, hw = s["packings"], s["half_width_percent"]
+        print(f"| {design} | {sweep} | {packings} ({p['verified']} / {p['holdout']}) | "
+              f"{s['runs_used']} | {fresh_wall_s(cal.used, args.workers):.0f} | "
+              f"{s['estimate']['E_c']:.4g} | {s['estimate']['sigma_c']:.4g} | "
+              f"{v['peak_load_kN']:.4g} | {hw['verified']:.1f} % | {h['peak_load_kN']:.4g} | "
+              f"{hw['holdout']:.1f} % | {h['error_percent']['load']:.1f} % | "
+              f"{h['consistent']} | {v['valid_fraction']:.2f}, {h['valid_fraction']:.2f} |",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()

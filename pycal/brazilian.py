@@ -1,0 +1,66 @@
+"""The Brazilian scene: a bonded disc split between ISRM jaws or flat platens.
+
+The room of the splitting test: its deck is rendered by `render.py` (the strips, the jaws and
+the loading-rate laws live there, beside `templates/in.brazilian.j2`), its validity rule is
+`validity.py`, and this module reads its curve. `run.py` drives it through `scene.py`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .curve import steadiness
+from .render import DECK_NAME, render_deck  # noqa: F401 - the scene's deck, for scene.py
+from .specimen import Packing
+from .study import Study
+from .validity import assess
+
+TEMPLATE = "in.brazilian.j2"
+CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
+                 "specimen_mm", "lateral_mm")
+
+
+def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
+    """The rise's slope between 10 % and 50 % of the peak load (columns displacement_mm,
+    load_kN): mostly before bonds break, so it scales with E_c (C35: 0.8 of K / E_c per GPa,
+    the early breaks in the window make it depend a little on the strengths too)."""
+    peak = int(np.argmax(curve[:, 1]))
+    rise = curve[: peak + 1]
+    sel = (rise[:, 1] >= 0.1 * curve[peak, 1]) & (rise[:, 1] <= 0.5 * curve[peak, 1])
+    return float(np.polyfit(rise[sel, 0], rise[sel, 1], 1)[0]) if sel.sum() >= 2 else None
+
+
+def summary(curve: np.ndarray) -> dict:
+    """The peak, the three displacements there and the steadiness of the loading."""
+    if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
+        return {"peak_load_kN": None, "peak_displacement_mm": None,
+                "platen_displacement_mm": None, "specimen_displacement_mm": None,
+                "lateral_expansion_mm": None}
+    peak = int(np.argmax(curve[:, 1]))
+    return {"peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 5]),
+            "platen_displacement_mm": float(curve[peak, 0]),
+            "specimen_displacement_mm": float(curve[peak, 5]),
+            "lateral_expansion_mm": float(curve[peak, 6]), **steadiness(curve, peak),
+            "initial_slope_kN_per_mm": initial_slope_kN_per_mm(curve[:, :2])}
+
+
+def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
+                status: str) -> dict:
+    """What a lab reads off a splitting test: the splitting load and strength 2 F / (pi D t),
+    the displacements at the peak, and whether it was a valid test."""
+    out = summary(curve)
+    peak_n = (out["peak_load_kN"] or 0.0) * 1e3
+    diameter_m, thickness_m = 2 * packing.disc_radius_m, packing.thickness_m
+    return {**out,
+            "splitting_strength_MPa": 2 * peak_n / (np.pi * diameter_m * thickness_m) / 1e6,
+            **assess(curve, cracks, packing.disc_radius_m * 1e3, status,
+                     out.get("quasi_static")),
+            "platens": study.loading.platens}
+
+
+def with_displacement(result: dict, study: Study) -> dict:
+    """`peak_displacement_mm` is the displacement the lab measured (`target.displacement`):
+    the disc's own shortening (stored default) or the platens' travel, strips included."""
+    if study.target is not None and study.target.displacement == "platens":
+        return {**result, "peak_displacement_mm": result.get("platen_displacement_mm")}
+    return result

@@ -1,0 +1,226 @@
+"""The compression scene: a quasi-2D rectangle of bonded discs between flat rigid platens.
+
+The room of the uniaxial compression test (`scene: compression`): its deck (from
+`templates/in.compression.j2`), the reading of its curve and its validity rule. It shares the
+particles, the bond and contact mapping, the numerics, the store and the ensembles with the
+Brazilian test (`run.py` drives both through `scene.py`).
+
+What a lab reads off it, at the maximum load:
+- `peak_stress_MPa`: the unconfined compressive strength, load over the specimen's section W t;
+- `axial_strain_at_peak`: the platens' travel over the specimen's height (a lab's LVDT across
+  the platens; the gauges below are taken apart by the failure at the peak itself: on the
+  small rectangle they read -0.005 to 0.012 there);
+- `youngs_modulus_GPa`: the secant modulus at half the peak stress (ASTM C469 takes the chord to
+  40 %; a bonded model has no seating to skip), stress over the specimen's own axial strain
+  there, from a gauge between two bands of discs at y = +- GAUGE_AT H (away from the platens,
+  as an extensometer on the middle of a cylinder);
+- `poisson_ratio`: the lateral gauge's strain (the sides of the middle third of the height) over
+  the axial one at that same point;
+- `failure_mode` and `valid` (see `assess`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .curve import steadiness
+from .render import (
+    BONDS_NAME,
+    DATA_NAME,
+    SNAPSHOTS_PER_OUTPUT,
+    data_tables,
+    packing_digest,
+    template_hash,
+    write_deck,
+)
+from .specimen import Packing, bond_types, specimen_hash
+from .study import Study
+from .validity import EARLY_SAMPLES
+
+DECK_NAME = "in.compression"
+TEMPLATE = "in.compression.j2"
+CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
+                 "axial_strain", "lateral_strain")
+# the axial strain at the peak is about STRAIN_LAW * sigma_c / E_c (sigma_c in MPa, E_c in MPa;
+# measured on decks/small-compression and the C35 rectangle, README "Compression"): it sets the
+# loading rate and the run's length
+STRAIN_LAW = 1.9
+MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
+MAX_DISPLACEMENT_OVER_HEIGHT = 0.1      # past 10 % of the height a specimen is rubble
+# the load's drop ends a run only past a quarter of the expected peak's travel: before, the flat
+# platens bear on a few discs, whose first breaks can shed 30 % of a small load (seen: a 0.6 MPa
+# "peak" of a 40 MPa specimen)
+STOP_AFTER_EXPECTED = 0.25
+GAUGE_AT = 0.25               # axial gauge bands at y = +- H / 4: a gauge length of H / 2
+GAUGE_HALF_BAND_OVER_RMAX = 1.5   # each band holds the discs within 1.5 r_max of its line
+SIDE_DEPTH_OVER_RMAX = 2.0    # lateral gauge: discs within 2 r_max of a side ...
+SIDE_HALF_HEIGHT_RATIO = 1 / 6  # ... in the middle third of the height
+BOX_MARGIN_OVER_HEIGHT = 1.0  # the box reaches H beyond the sides and the platens: fragments fly
+MODULUS_AT = 0.5              # the secant modulus and Poisson's ratio at half the peak stress
+
+# validity: a valid test fails through the specimen, not by crushing at a platen end
+END_ZONE_RATIO = 0.1          # the end zones: within 0.1 H of either platen (0.2 H of 1.0 H)
+END_CRUSH_SHARE = 0.5         # ... holding more than half of the broken bonds is an end crush
+                              # (damage spread evenly would put 20 % there)
+
+
+@dataclass(frozen=True)
+class Rules:
+    """The validity rule's numbers (the module's constants by default)."""
+
+    end_zone_ratio: float = END_ZONE_RATIO
+    end_crush_share: float = END_CRUSH_SHARE
+    early_samples: int = EARLY_SAMPLES
+
+
+RULES = Rules()
+
+
+def expected_peak_mm(study: Study) -> float:
+    """The expected platen travel at the peak (the deck's `expected_mm`)."""
+    m = study.initial
+    return STRAIN_LAW * m.sigma_c / (m.E_c * 1e3) * study.specimen.height_mm
+
+
+def platen_mu(study: Study) -> float:
+    f = study.loading.platen_friction
+    return study.initial.mu if f is None else f
+
+
+def deck_context(study: Study, packing: Packing) -> dict:
+    """Everything the compression deck and its data file need, as numbers."""
+    type_of, types = bond_types(packing, study.numerics.bond_types)
+    x, y, r = packing.x_m[:, 0], packing.x_m[:, 1], packing.r_m
+    r_max = float(r.max())
+    top, bottom = float(np.max(y + r)), float(np.min(y - r))
+    width, height = float(np.max(x + r) - np.min(x - r)), top - bottom
+    max_mm = study.loading.max_displacement_mm or min(
+        MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study),
+        MAX_DISPLACEMENT_OVER_HEIGHT * study.specimen.height_mm)
+    reach = max(0.1 * height, max_mm * 1e-3 + 4 * r_max)
+    centre = 0.5 * (top + bottom)
+    band = GAUGE_HALF_BAND_OVER_RMAX * r_max
+    gauge = GAUGE_AT * height
+    half_w = 0.5 * width + BOX_MARGIN_OVER_HEIGHT * height
+    half_h = (0.5 + BOX_MARGIN_OVER_HEIGHT) * height
+    ctx = {
+        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
+        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
+        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+        "thickness_m": packing.thickness_m, "radius_min_m": float(r.min()),
+        "width_m": width, "height_m": height,
+        "platen_top_m": top, "platen_bottom_m": bottom,
+        "near_top_m": top - reach, "near_bot_m": bottom + reach,
+        "gauge_at": GAUGE_AT,
+        "gauge_top_lo_m": centre + gauge - band, "gauge_top_hi_m": centre + gauge + band,
+        "gauge_bot_lo_m": centre - gauge - band, "gauge_bot_hi_m": centre - gauge + band,
+        "side_half_height_m": SIDE_HALF_HEIGHT_RATIO * height,
+        "left_side_m": float(np.min(x - r)) + SIDE_DEPTH_OVER_RMAX * r_max,
+        "right_side_m": float(np.max(x + r)) - SIDE_DEPTH_OVER_RMAX * r_max,
+        "skin_m": 0.3 * float(r.min()),
+        "outline_half_width_m": 0.5 * width + SIDE_DEPTH_OVER_RMAX * r_max,
+        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
+        "specimen_hash": specimen_hash(study.specimen),
+        "box_lo_m": -half_w, "box_hi_m": half_w,
+        "box_y_lo_m": -half_h, "box_y_hi_m": half_h, "box_z_m": r_max,
+        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
+        "platen_mu": platen_mu(study), "density_kg_m3": study.specimen.density_kg_m3,
+        "strain_law": STRAIN_LAW, "stop_after": STOP_AFTER_EXPECTED,
+        "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
+    }
+    ctx["bond_type_of"] = type_of
+    return ctx
+
+
+def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
+    """Write `in.compression`, `specimen.data` and `bonds.lmp` into `folder`."""
+    ctx = deck_context(study, packing)
+    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
+           template_hash(), __version__, "compression")
+    write_deck(folder, TEMPLATE, ctx, static_key=key,
+               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
+    return ctx
+
+
+def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT) -> dict:
+    """The secant modulus (GPa) and Poisson's ratio where the rising curve first reaches `at`
+    of its maximum load, interpolated between samples (curve columns as CURVE_COLUMNS)."""
+    peak = int(np.argmax(curve[:, 1]))
+    level = at * curve[peak, 1]
+    above = np.flatnonzero(curve[: peak + 1, 1] >= level)
+    if not len(above) or above[0] == 0:
+        return {"youngs_modulus_GPa": None, "poisson_ratio": None}
+    k = int(above[0])
+    f0, f1 = curve[k - 1, 1], curve[k, 1]
+    w = (level - f0) / (f1 - f0) if f1 > f0 else 1.0
+    axial = curve[k - 1, 5] + w * (curve[k, 5] - curve[k - 1, 5])
+    lateral = curve[k - 1, 6] + w * (curve[k, 6] - curve[k - 1, 6])
+    if axial <= 0:
+        return {"youngs_modulus_GPa": None, "poisson_ratio": None}
+    stress = level * 1e3 / section_m2
+    return {"youngs_modulus_GPa": float(stress / axial / 1e9),
+            "poisson_ratio": float(lateral / axial)}
+
+
+def assess(curve: np.ndarray, cracks: np.ndarray, height_mm: float, status: str,
+           quasi_static: bool | None, rules: Rules = RULES) -> dict:
+    """A valid compression test: a maximum after the first samples, quasi-static loading, and
+    a failure through the specimen: at most `end_crush_share` of the bonds broken by the end of
+    the run lie in the end zones (within `end_zone_ratio` H of a platen). `cracks` rows:
+    x_mm, y_mm, displacement_mm, mode; y about the specimen's centre."""
+    out = {"valid": False, "invalid_reason": "", "failure_mode": "none", "end_share": None}
+    if len(curve) < 2 or not np.all(np.isfinite(curve[:, :2])):
+        out["invalid_reason"] = "no load curve"
+        return out
+    reasons = []
+    if status != "ok":
+        reasons.append(f"the run ended {status}: no compressive failure")
+    if len(cracks):
+        ends = np.abs(cracks[:, 1]) >= (0.5 - rules.end_zone_ratio) * height_mm
+        share = float(ends.mean())
+        out["end_share"] = share
+        out["failure_mode"] = "end_crush" if share > rules.end_crush_share else "through"
+        if share > rules.end_crush_share:
+            reasons.append(f"crushed at a platen end: {share:.0%} of the broken bonds lie within "
+                           f"{rules.end_zone_ratio:g} H of a platen (a valid test fails through "
+                           f"the specimen: at most {rules.end_crush_share:.0%})")
+    elif status == "ok":
+        reasons.append("the load fell with no bond broken (a slip, not a failure)")
+    if int(np.argmax(curve[:, 1])) < rules.early_samples:
+        reasons.append("the maximum load came in the first samples: the specimen failed before "
+                       "the platens loaded it (strengths too low for this loading rate)")
+    if quasi_static is False:
+        reasons.append("not quasi-static: the two platens' loads or the kinetic energy show "
+                       "inertia (raise loading.transit_times)")
+    out["valid"] = not reasons
+    out["invalid_reason"] = "; ".join(reasons)
+    return out
+
+
+def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
+                status: str) -> dict:
+    """What a lab reads off the curve and the crack map (cracks' y about the centre)."""
+    height_m = float(np.max(packing.x_m[:, 1] + packing.r_m) -
+                       np.min(packing.x_m[:, 1] - packing.r_m))
+    width = float(np.max(packing.x_m[:, 0] + packing.r_m) -
+                  np.min(packing.x_m[:, 0] - packing.r_m))
+    section_m2 = width * packing.thickness_m
+    empty = {"peak_load_kN": None, "peak_displacement_mm": None, "peak_stress_MPa": None,
+             "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
+    if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
+        return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
+    peak = int(np.argmax(curve[:, 1]))
+    steady = steadiness(curve, peak)
+    return {
+        "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
+        "peak_stress_MPa": float(curve[peak, 1] * 1e3 / section_m2 / 1e6),
+        "axial_strain_at_peak": float(curve[peak, 0] * 1e-3 / height_m),
+        **elastic_figures(curve, section_m2), **steady,
+        "specimen_width_mm": width * 1e3, "specimen_height_mm": height_m * 1e3,
+        **assess(curve, cracks, height_m * 1e3, status, steady["quasi_static"]),
+    }

@@ -1,0 +1,68 @@
+"""Scenes: the lab tests pycal simulates, each a room behind one small interface.
+
+A scene holds its deck's name and template, the function that renders its deck for a study and
+a packing, its curve's columns, and the function that reads a finished run's curve and crack
+map into what a lab reports (with its validity verdict). `run.py` calls these and nothing else
+of a scene; ensembles, sweeps and calibrations see only results.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from . import brazilian, compression, render
+from .study import Study, unit_key
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    deck_name: str                 # the rendered deck, run by `lmp -in DECK_NAME`
+    template: str                  # its template in templates/
+    render: Callable               # (study, packing, folder) -> context
+    curve_columns: tuple           # curve.csv's columns
+    read_result: Callable          # (curve, cracks, study, packing, status) -> result keys
+    quantities: tuple              # result keys an ensemble averages (and a target may name)
+    constants: dict                # the module constants that shape its deck (in the run key)
+    templates: tuple               # the templates its deck is rendered from (in the run key)
+
+
+# included by every scene's deck
+SHARED_TEMPLATES = ("microparameters.lmp.j2", "interactions.lmp.j2", "specimen.data.j2",
+                    "bond_coeffs.lmp.j2")
+BRAZILIAN = Scene(
+    name="brazilian", deck_name=brazilian.DECK_NAME, template=brazilian.TEMPLATE,
+    render=brazilian.render_deck, curve_columns=brazilian.CURVE_COLUMNS,
+    read_result=brazilian.read_result,
+    quantities=("peak_load_kN", "peak_displacement_mm", "splitting_strength_MPa",
+                "platen_displacement_mm", "specimen_displacement_mm", "lateral_expansion_mm",
+                "initial_slope_kN_per_mm"),
+    constants={k: getattr(render, k) for k in (
+        "PEAK_LAW", "LOAD_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED",
+        "MAX_DISPLACEMENT_OVER_DIAMETER", "STRIP_BINS", "END_DEPTH_OVER_RMAX",
+        "END_HALF_WIDTH_RATIO", "SNAPSHOTS_PER_OUTPUT")},
+    templates=(brazilian.TEMPLATE, "strip.lmp.j2", *SHARED_TEMPLATES))
+COMPRESSION = Scene(
+    name="compression", deck_name=compression.DECK_NAME, template=compression.TEMPLATE,
+    render=compression.render_deck, curve_columns=compression.CURVE_COLUMNS,
+    read_result=compression.read_result,
+    quantities=("peak_load_kN", "peak_displacement_mm", "peak_stress_MPa",
+                "axial_strain_at_peak", "youngs_modulus_GPa", "poisson_ratio"),
+    constants={k: getattr(compression, k) for k in (
+        "STRAIN_LAW", "STOP_AFTER_EXPECTED", "MAX_DISPLACEMENT_OVER_EXPECTED",
+        "MAX_DISPLACEMENT_OVER_HEIGHT",
+        "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
+        "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
+    templates=(compression.TEMPLATE, *SHARED_TEMPLATES))
+SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION)}
+
+
+def scene_of(study: Study) -> Scene:
+    return SCENES[study.scene]
+
+
+def se_key(quantity: str) -> str:
+    """A quantity's standard-error key (peak_load_kN -> peak_load_se_kN, poisson_ratio ->
+    poisson_ratio_se; a joint calibration's test.quantity keeps its prefix)."""
+    return unit_key(quantity, "se")

@@ -1,0 +1,200 @@
+"""Several tests of one material: `tests:` studies, stacked results, what pins what, and the
+twin experiments (Brazilian alone against Brazilian plus compression), with the real LAMMPS."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+import yaml
+
+from pycal import joint
+from pycal.calibrate import Calibration
+from pycal.optimize import RESPONDS, LinearModel, pinning
+from pycal.study import load_study
+from pycal.twin import SMALL_TRUTH, small_twins
+
+from .conftest import ROOT, pycal
+
+SMALL = yaml.safe_load((ROOT / "decks" / "small" / "study.yaml").read_text())
+RECT = yaml.safe_load((ROOT / "decks" / "small-compression" / "study.yaml").read_text())
+JOINT = {
+    "name": "pair", "numerics": SMALL["numerics"], "initial": SMALL["initial"],
+    "steps": {"E_c": 1.0, "sigma_c": 3.0},
+    "tests": {
+        "split": {"scene": "brazilian", "specimen": SMALL["specimen"], "loading": SMALL["loading"],
+                  "target": {"peak_load_kN": 7.0, "peak_displacement_mm": 0.15}},
+        "press": {"scene": "compression", "specimen": RECT["specimen"],
+                  "target": {"peak_stress_MPa": 30.0, "poisson_ratio": [0.05, 0.07]}}}}
+
+
+def _write(tmp_path, raw, folder="joint"):
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_a_study_with_tests_gives_each_test_its_scene_specimen_loading_and_target(tmp_path):
+    study = load_study(_write(tmp_path, JOINT))
+    tests = dict(study.tests)
+    assert {n: t.scene for n, t in tests.items()} == {"split": "brazilian",
+                                                       "press": "compression"}
+    # the study's own scene and target are its Brazilian test's, whatever the order
+    assert study.scene == "brazilian" and study.target == tests["split"].target
+    assert tests["press"].specimen.width_mm == 20 and tests["split"].specimen.width_mm is None
+    # shared sections reach every test
+    assert all(t.initial == study.initial and t.steps == study.steps for t in tests.values())
+    values, errors = joint.targets(study)
+    # a list of specimens' values is their mean with sd / sqrt(n): 0.06 +- 0.01414 / 1.414
+    assert values == {"split.peak_load_kN": 7.0, "split.peak_displacement_mm": 0.15,
+                      "press.peak_stress_MPa": 30.0, "press.poisson_ratio": pytest.approx(0.06)}
+    assert errors["press.poisson_ratio"] == pytest.approx(0.01)
+    assert errors["split.peak_load_kN"] == 0.0
+
+
+def _mutated(change):
+    raw = copy.deepcopy(JOINT)
+    change(raw)
+    return raw
+
+
+BAD = {
+    "a test without a target": (lambda r: r["tests"]["press"].pop("target"),
+                                "tests.press.target", "missing"),
+    "a compression target of the splitting test": (
+        lambda r: r["tests"]["split"]["target"].update(peak_stress_MPa=30.0),
+        "tests.split.target.peak_stress_MPa", "unknown key for a brazilian test"),
+    "a compression target naming nothing": (
+        lambda r: r["tests"]["press"].update(target={}), "tests.press.target", "names no"),
+    "a scatter without its value": (
+        lambda r: r["tests"]["press"]["target"].update(youngs_modulus_sd_GPa=0.5),
+        "tests.press.target.youngs_modulus_sd_GPa", "without its value"),
+    "an unknown key in a test": (lambda r: r["tests"]["press"].update(steps={}),
+                                 "tests.press.steps", "shared"),
+    "a top-level specimen beside tests": (lambda r: r.update(specimen=SMALL["specimen"]),
+                                          "specimen", "per test"),
+    "a test's bad value": (lambda r: r["tests"]["press"]["specimen"].update(height_mm=-1),
+                           "tests.press.specimen.height_mm", "positive"),
+    "no test at all": (lambda r: r.update(tests={}), "tests", "names no test"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD), ids=list(BAD))
+def test_a_bad_test_is_refused_with_its_key(tmp_path, store_root, case):
+    change, key, fault = BAD[case]
+    path = _write(tmp_path, _mutated(change))
+    proc = pycal("run", path)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and str(path) in line and key in line and fault in line
+
+
+def test_pycal_run_on_a_study_with_tests_runs_each_and_stacks_their_quantities(tmp_path,
+                                                                               store_root):
+    proc = pycal("run", _write(tmp_path, JOINT), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert set(out["tests"]) == {"split", "press"}
+    for name, scene_key in (("split", "peak_load_kN"), ("press", "peak_stress_MPa")):
+        assert out[f"{name}.{scene_key}"] == out["tests"][name][scene_key]
+    # the first Brazilian test's own keys stay unprefixed (the report's curves are of it)
+    assert out["peak_load_kN"] == out["tests"]["split"]["peak_load_kN"]
+    text = pycal("run", _write(tmp_path, JOINT))
+    assert "UCS" in text.stdout and "kN" in text.stdout, text.stdout
+
+
+def test_stacking_takes_the_worst_status_and_the_lowest_valid_fraction():
+    study = load_study(ROOT / "decks" / "c35-joint" / "study.yaml")
+    (a, ta), (b, tb) = study.tests
+    ra = {"status": "ok", "reason": "", "valid": True, "valid_fraction": 1.0,
+          "quasi_static": True, "quasi_static_fraction": 1.0, "members": [{"seed": 1}],
+          "runs": 1, "peak_load_kN": 27.0, "peak_load_se_kN": 1.0}
+    rb = {"status": "no_peak", "reason": "no drop", "valid": False, "valid_fraction": 0.25,
+          "quasi_static": False, "quasi_static_fraction": 0.5, "members": [{"seed": 1}],
+          "runs": 2, "peak_stress_MPa": 20.0, "peak_stress_se_MPa": 2.0}
+    out = joint.stack([(a, ta, ra), (b, tb, rb)])
+    assert out["status"] == "no_peak" and out["valid"] is False
+    assert out["valid_fraction"] == 0.25 and out["quasi_static"] is False
+    assert out["splitting.peak_load_kN"] == 27.0 and out["splitting.peak_load_se_kN"] == 1.0
+    assert out["compression.peak_stress_MPa"] == 20.0
+    assert out["compression.peak_stress_se_MPa"] == 2.0
+    assert out["runs"] == 3 and [m["test"] for m in out["members"]] == [a, b]
+
+
+def test_pinning_names_the_quantity_behind_each_direction_and_what_a_parameter_lacks():
+    """Constructed: q1 responds to E_c alone, q2 to sigma_c and tau_c in one fixed ratio, and
+    kn_ks moves q2 by 4 % of the strongest scaled slope (below RESPONDS = 5 %)."""
+    target = {"q1": 1.0, "q2": 1.0}
+    steps = {"E_c": 1.0, "kn_ks": 1.0, "sigma_c": 1.0, "tau_c": 1.0}
+    free = list(steps)
+
+    def model(kn_ks_slope):
+        return LinearModel({"q1": 0.0, "q2": 0.0},
+                           {"q1": {"E_c": 1.0}, "q2": {"sigma_c": 0.5, "tau_c": 0.5,
+                                                       "kn_ks": kn_ks_slope}})
+    out = pinning(model(0.04), free, steps, target)
+    by = {d["combination"]: d["pinned_by"] for d in out["directions"]}
+    assert by["1.00 E_c"] == {"q1": 1.0}
+    assert list(by[next(c for c in by if "sigma_c" in c)]) == ["q2"]
+    assert "kn_ks: no measured quantity responds" in out["needs"]["kn_ks"]
+    assert "tau_c / sigma_c < 5" in out["needs"]["tau_c"]
+    assert "q2 respond" in out["needs"]["tau_c"]       # it responds, but only with sigma_c
+    # just above the response threshold, kn_ks is one of q2's parameters
+    assert RESPONDS == 0.05
+    assert "q2 respond" in pinning(model(0.06), free, steps, target)["needs"]["kn_ks"]
+
+
+# ---- twin experiments ----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def twins(tmp_path_factory, store):
+    paths = small_twins(tmp_path_factory.mktemp("twins"), store, workers=2)
+    return {name: Calibration(load_study(p), store, workers=2, progress=False).run()
+            for name, p in paths.items()}
+
+
+def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_tau_c(twins):
+    s = twins["brazilian"]
+    assert s["identified"]["kn_ks"] is False and s["identified"]["tau_c"] is False
+    assert s["interval"]["kn_ks"] is None and s["interval"]["tau_c"] is None
+    assert "kn_ks" in s["pinning"]["needs"] and "tau_c" in s["pinning"]["needs"]
+
+
+def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
+    s = twins["joint"]
+    assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
+    lo, hi = s["interval"]["E_c"]
+    assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
+    # measured: kn_ks 1.293 against the truth 1.5, its interval [1.145, 1.442] short of it:
+    # Poisson's ratio is concave in kn_ks and the model is linear round kn_ks 1.25, so the
+    # slope it uses is steeper than the truth's (README "Joint calibration")
+    assert abs(s["estimate"]["kn_ks"] - SMALL_TRUTH["kn_ks"]) < 0.25, s["estimate"]
+    # Poisson's ratio is what pins kn_ks
+    kn = max(s["pinning"]["directions"], key=lambda d: abs(_weight(d["combination"], "kn_ks")))
+    assert max(kn["pinned_by"], key=kn["pinned_by"].get) == "compression.poisson_ratio"
+    # the held-out packings agree with the target on both tests
+    for test in s["tests"].values():
+        for q, row in test["quantities"].items():
+            assert row["consistent"], (q, row)
+
+
+def test_the_two_strengths_leave_sigma_c_against_tau_c_unpinned(twins):
+    """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio
+    (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the data
+    pins no direction that separates them, and the report says what would."""
+    s = twins["joint"]
+    assert not s["identified"]["sigma_c"] and not s["identified"]["tau_c"]
+    # measured: the weakest singular value is 1.7 % of the strongest (0.0029 of 0.169)
+    assert s["singular_values"][-1] < 0.05 * s["singular_values"][0]
+    assert "compression.peak_stress_MPa" in s["pinning"]["needs"]["tau_c"]
+
+
+def _weight(combination: str, p: str) -> float:
+    """A parameter's weight in a pinned combination's text ('0.16 E_c + -0.98 kn_ks ...')."""
+    for term in combination.split(" + "):
+        value, name = term.split(" ")
+        if name == p:
+            return float(value)
+    return 0.0

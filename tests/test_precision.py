@@ -1,0 +1,108 @@
+"""Precision per minute: separate packing counts for the sweep, the verification and the
+hold-out, sequential batches to a stated precision, and the cheap sweep design with its t rule.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from pycal.calibrate import BATCH_PACKINGS, Calibration, half_width_percent
+from pycal.fit import T_MIN, fit_table
+from pycal.optimize import Z95
+from pycal.study import load_study
+from pycal.sweep import DESIGN_OFFSETS, design
+
+from .conftest import SMALL
+
+
+def _calibration(store, **cal):
+    study = load_study(SMALL, [f"calibration.{k}={v}" for k, v in cal.items()]
+                       + ["target.peak_load_kN=7", "target.peak_displacement_mm=0.15",
+                          "steps.sigma_c=3", "specimen.ensemble=4"])
+    return Calibration(study, store, workers=2, progress=False)
+
+
+def test_the_half_width_is_1_96_standard_errors_over_the_mean():
+    result = {"peak_load_kN": 20.0, "peak_load_se_kN": 0.5, "seeds": [1, 2, 3, 4]}
+    assert half_width_percent(result, "peak_load_kN") == pytest.approx(100 * 1.959964 * 0.5 / 20)
+    # one packing measures no scatter: never precise enough
+    assert half_width_percent({**result, "seeds": [1]}, "peak_load_kN") == math.inf
+
+
+def test_the_verification_and_the_hold_out_take_their_own_packings(store):
+    cal = _calibration(store, verify_packings=8, holdout=16)
+    test = cal.study
+    assert cal._plan("first")(test) == (0, 1)
+    assert cal._plan("verify")(test) == (0, 8)             # seeds 1-8
+    assert cal._plan("holdout")(test) == (8, 16)           # seeds 9-24: after the verification's
+    # sequential: batches of four, the hold-out after every seed the verification may reach
+    seq = _calibration(store, verify_packings=8, holdout=16, precision_percent=5,
+                       max_packings=20)
+    assert BATCH_PACKINGS == 4
+    assert [seq._plan("verify", b)(test)[1] for b in range(5)] == [8, 12, 16, 20, 20]
+    assert seq._plan("holdout", 0)(test) == (20, 16)       # seeds 21-36
+    assert seq._plan("holdout", 3)(test) == (20, 20)       # capped at max_packings
+
+
+def test_sequential_verification_stops_at_the_first_batch_within_the_precision(store):
+    """The small disc scatters by about 40 %: 4 packings give a 95 % half-width near 40 %, 8
+    near 28 %. Asked for 30 %, the verification stops at the first multiple of four packings
+    whose own mean is that precise, recomputed here from the members' peaks."""
+    cal = _calibration(store, precision_percent=30, max_packings=16)
+    step = cal._measure("estimate", cal.study.initial.as_dict())
+    peaks = [m["peak_load_kN"] for m in step.result["members"]]
+
+    def half(values):
+        return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
+
+    n = len(peaks)
+    assert n % BATCH_PACKINGS == 0 and n <= 16
+    assert half(peaks) <= 30 or n == 16
+    assert all(half(peaks[:k]) > 30 for k in range(BATCH_PACKINGS, n, BATCH_PACKINGS))
+    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(half(peaks))
+
+
+def test_the_cheap_design_takes_x0_and_one_step_each_side():
+    points = design({"E_c": 9.0, "sigma_c": 30.0}, {"E_c": 1.0, "sigma_c": 3.0},
+                    ["E_c", "sigma_c"], DESIGN_OFFSETS["cheap"])
+    assert points == [{"E_c": 9.0, "sigma_c": 30.0}, {"E_c": 8.0, "sigma_c": 30.0},
+                      {"E_c": 10.0, "sigma_c": 30.0}, {"E_c": 9.0, "sigma_c": 27.0},
+                      {"E_c": 9.0, "sigma_c": 33.0}]
+
+
+def _rows(slope_in_se: float) -> list[dict]:
+    """Three rows of one parameter with se 1 at each: a line of slope `slope_in_se` standard
+    errors of the slope (the slope's se over x = -1, 0, 1 with se 1 is 1 / sqrt(2))."""
+    x0 = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 30.0, "tau_c": 45.0}
+    slope = slope_in_se / math.sqrt(2)
+    return [{**x0, "sigma_c": 30.0 + dx, "peak_load_kN": 10.0 + slope * dx,
+             "peak_load_se_kN": 1.0, "peak_displacement_mm": 0.1 + 0.01 * dx,
+             "peak_displacement_se_mm": 0.001} for dx in (-1.0, 0.0, 1.0)], x0
+
+
+@pytest.mark.parametrize("t, kept", [(2.05, True), (1.95, False)])
+def test_the_cheap_design_keeps_a_slope_of_at_least_two_standard_errors(t, kept):
+    rows, x0 = _rows(t)
+    fit = fit_table(rows, x0, ["sigma_c"], rule="t")
+    assert T_MIN == 2.0
+    assert fit.slope_se["peak_load_kN"]["sigma_c"] == pytest.approx(1 / math.sqrt(2))
+    assert (fit.coefficients["peak_load_kN"]["sigma_c"] != 0) is kept
+    # the same rows under the paper's R^2 rule: a perfect line keeps its slope either way
+    assert fit_table(rows, x0, ["sigma_c"]).coefficients["peak_load_kN"]["sigma_c"] != 0
+
+
+def test_bad_precision_settings_are_refused(tmp_path):
+    from pycal.study import StudyError
+    for item, key in (("calibration.design=fast", "calibration.design"),
+                      ("calibration.precision_percent=-1", "calibration.precision_percent"),
+                      ("calibration.max_packings=1", "calibration.max_packings"),
+                      ("calibration.verify_packings=2.5", "calibration.verify_packings")):
+        with pytest.raises(StudyError) as err:
+            load_study(SMALL, [item])
+        assert err.value.key == key, (item, err.value)
+    assert load_study(SMALL, ["calibration.design=cheap"]).calibration.design == "cheap"
+    assert replace(load_study(SMALL).calibration).design == "paper"
