@@ -1,6 +1,7 @@
 """Precision per minute: the C35 calibration over a grid of sweep designs and packing counts.
 
-    PYCAL_RUNS=/tmp/precision python benchmarks/precision.py [--workers 2] [--quick]
+    PYCAL_RUNS=/tmp/precision python benchmarks/precision.py [--workers 2] [--designs ...]
+        [--sweeps ...] [--packings ...]
 
 Grid: design paper or cheap; sweep packings 4 or 8; verification and hold-out packings 8, 16,
 or sequential to +-5 % (95 %) in batches of four, at most 48 each. Every configuration
@@ -42,16 +43,18 @@ def fresh_wall_s(used: set, workers: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--quick", action="store_true", help="cheap design, 4 packings only")
+    parser.add_argument("--designs", nargs="*", default=["paper", "cheap"])
+    parser.add_argument("--sweeps", nargs="*", default=["4", "8"], help="sweep packings")
+    parser.add_argument("--packings", nargs="*", default=list(PACKINGS),
+                        help=f"verification and hold-out: any of {', '.join(PACKINGS)}")
     args = parser.parse_args()
     store = Store()
-    designs = ["cheap"] if args.quick else ["paper", "cheap"]
-    sweeps = ["4"] if args.quick else ["4", "8"]
+    designs, sweeps = args.designs, args.sweeps
     print("| design | sweep packings | verify / hold-out | runs | fresh wall (s) | E_c | "
           "sigma_c | verified load (kN) | +-95 % | held out (kN) | +-95 % | held-out error "
           "| consistent | valid (verified, held out) |")
     print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
-    for design, sweep, packings in itertools.product(designs, sweeps, PACKINGS):
+    for design, sweep, packings in itertools.product(designs, sweeps, args.packings):
         overrides = [f"calibration.design={design}", f"specimen.ensemble={sweep}",
                      *PACKINGS[packings]]
         cal = Calibration(load_study(C35, overrides), store, workers=args.workers,

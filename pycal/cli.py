@@ -124,6 +124,14 @@ def _run_tests(study, args) -> int:
     return 0 if result["status"] == "ok" else 1
 
 
+def _single_test(study, command: str):
+    """sweep, fit, optimize and bench take one test's study (the paper's tables are of one)."""
+    if study.tests:
+        raise StudyError(study.path, "tests", f"pycal {command} takes a single-test study; a "
+                         "study with tests: runs with pycal run and pycal calibrate")
+    return study
+
+
 def _num(v) -> str:
     return "-" if v is None else f"{v:.4g}"
 
@@ -163,7 +171,7 @@ def cmd_sweep(args) -> int:
     from .store import Store
     from .sweep import sweep
 
-    study = load_study(args.study)
+    study = _single_test(load_study(args.study), "sweep")
     if not study.swept():
         raise StudyError(study.path, "steps", "no parameter to sweep: give steps")
     path, rows = sweep(study, Store(), workers=args.workers, scheduler=args.scheduler)
@@ -194,7 +202,7 @@ def _fit_for(study, results: str | None):
 def cmd_fit(args) -> int:
     from .fit import write_fit
 
-    study = load_study(args.study)
+    study = _single_test(load_study(args.study), "fit")
     fit, source = _fit_for(study, args.results)
     out = write_fit(fit, study.swept(), source.parent / "fit")
     if args.json:
@@ -210,7 +218,7 @@ def cmd_optimize(args) -> int:
     from .fit import load_fit_json
     from .optimize import LinearModel, estimate_markdown, solve
 
-    study = load_study(args.study)
+    study = _single_test(load_study(args.study), "optimize")
     if study.target is None:
         raise StudyError(study.path, "target", "missing: optimize needs target.peak_load_kN "
                                                "and target.peak_displacement_mm")
@@ -301,6 +309,10 @@ def cmd_calibrate(args) -> int:
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
               f"{h['error_percent']['displacement']:.1f} %; "
               f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
+        hw, packs = summary["half_width_percent"], summary["packings"]
+        print(f"95 % half-width of the mean load: verified +-{hw['verified']:.1f} % "
+              f"({packs['verified']} packings), held out +-{hw['holdout']:.1f} % "
+              f"({packs['holdout']} packings)")
         members, held = v.get("members") or [v], len(h.get("seeds") or [])
         print(f"valid tests: {_count(v.get('valid_fraction'), len(members))} verified, "
               f"{_count(h.get('valid_fraction'), held)} held out")
@@ -336,7 +348,7 @@ def cmd_bench(args) -> int:
     from .bench import bench
     from .store import Store
 
-    study = load_study(args.study, args.overrides)
+    study = _single_test(load_study(args.study, args.overrides), "bench")
     folder = bench(study, Store(), quick=args.quick, workers=args.workers)
     print((folder / "bench.md").read_text())
     print(f"tables and plot: {folder / 'bench.md'}, {folder / 'bench.csv'}, "

@@ -39,7 +39,7 @@ from .render import (
 )
 from .specimen import Packing, bond_types, specimen_hash
 from .study import Study
-from .validity import EARLY_SAMPLES
+from .validity import EARLY_SAMPLES, loading_reasons
 
 DECK_NAME = "in.compression"
 TEMPLATE = "in.compression.j2"
@@ -191,12 +191,8 @@ def assess(curve: np.ndarray, cracks: np.ndarray, height_mm: float, status: str,
                            f"the specimen: at most {rules.end_crush_share:.0%})")
     elif status == "ok":
         reasons.append("the load fell with no bond broken (a slip, not a failure)")
-    if int(np.argmax(curve[:, 1])) < rules.early_samples:
-        reasons.append("the maximum load came in the first samples: the specimen failed before "
-                       "the platens loaded it (strengths too low for this loading rate)")
-    if quasi_static is False:
-        reasons.append("not quasi-static: the two platens' loads or the kinetic energy show "
-                       "inertia (raise loading.transit_times)")
+    reasons += loading_reasons(curve, quasi_static, rules.early_samples, "specimen", "platens",
+                               "raise loading.transit_times")
     out["valid"] = not reasons
     out["invalid_reason"] = "; ".join(reasons)
     return out

@@ -111,12 +111,23 @@ def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status:
     if status == "ok" and coverage < rules.split_coverage:
         reasons.append(f"no split along the loaded diameter: broken bonds fill {coverage:.0%} "
                        f"of its height (a valid split fills {rules.split_coverage:.0%})")
-    if int(np.argmax(curve[:, 1])) < rules.early_samples:
-        reasons.append("the maximum load came in the first samples: the disc failed before "
-                       "the jaws loaded it (strengths too low for this loading rate)")
-    if quasi_static is False:
-        reasons.append("not quasi-static: the two jaws' loads or the kinetic energy show "
-                       "inertia (lower loading.platen_speed_m_s)")
+    reasons += loading_reasons(curve, quasi_static, rules.early_samples, "disc", "jaws",
+                               "lower loading.platen_speed_m_s")
     out["valid"] = not reasons
     out["invalid_reason"] = "; ".join(reasons)
     return out
+
+
+def loading_reasons(curve: np.ndarray, quasi_static: bool | None, early_samples: int,
+                    specimen: str, bearings: str, remedy: str) -> list[str]:
+    """What makes any scene's run no test: a maximum in the first samples, or loading that was
+    not quasi-static (`specimen`, `bearings` and `remedy` in the scene's words)."""
+    reasons = []
+    if int(np.argmax(curve[:, 1])) < early_samples:
+        reasons.append(f"the maximum load came in the first samples: the {specimen} failed "
+                       f"before the {bearings} loaded it (strengths too low for this loading "
+                       "rate)")
+    if quasi_static is False:
+        reasons.append(f"not quasi-static: the two {bearings}' loads or the kinetic energy show "
+                       f"inertia ({remedy})")
+    return reasons

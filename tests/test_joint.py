@@ -198,3 +198,12 @@ def _weight(combination: str, p: str) -> float:
         if name == p:
             return float(value)
     return 0.0
+
+
+@pytest.mark.parametrize("command", ["sweep", "fit", "optimize", "bench"])
+def test_the_one_test_commands_refuse_a_study_with_tests(tmp_path, store_root, command):
+    path = _write(tmp_path, JOINT)
+    proc = pycal(command, path)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and "tests" in line and "pycal calibrate" in line, line

@@ -13,7 +13,7 @@ specimen:
   porosity: 0.16
   density_kg_m3: 2400
   seed: 1
-  ensemble: 8                # packings per state point (seeds 1-8); hold-out seeds 9-24
+  ensemble: 4                # packings per state point of the sweep (seeds 1-4)
 loading:
   platens: jaws
   jaw_radius_ratio: 1.5
@@ -42,4 +42,11 @@ target:
   peak_displacement_mm: 0.634
   displacement: specimen
 calibration:
-  holdout: 16               # held-out packings: seeds 9-24
+  # chosen by benchmarks/precision.py (README "Precision per minute"): the cheap sweep on 4
+  # packings, then the estimate verified and held out in batches of 4 until the 95 % half-width
+  # of each mean load is within 5 % (at most 48 packings each; hold-out seeds from 49)
+  design: cheap
+  verify_packings: 8
+  holdout: 8
+  precision_percent: 5
+  max_packings: 48
