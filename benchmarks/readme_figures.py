@@ -21,7 +21,8 @@ from pycal.store import Store
 from pycal.study import Microparameters, load_study
 
 ROOT = Path(__file__).resolve().parent.parent
-# the shipped decks/c35 calibration's estimate (ISRM jaws with ASTM strips)
+# the estimate of the demo before the precision issue (ISRM jaws with ASTM strips, the paper's
+# design on 8 packings): the README's seed-scatter and strip tables are at this point
 C35_POINT = {"E_c": 2.586, "kn_ks": 0.9936, "mu": 1.24, "sigma_c": 9.889, "tau_c": 111.5}
 # (what, README value); the order is the order of `measure`
 README = [
@@ -43,9 +44,9 @@ README = [
     ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", 74.15),
     ("small disc, seed 1, initial values: peak load, kN", 6.971),
     ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
-    ("C35 at the shipped estimate, seeds 1-16: mean peak, kN", 26.9),
-    ("C35 at the shipped estimate, seeds 1-16: CoV", 0.17),
-    ("C35 at the shipped estimate, seeds 1-16: valid fraction", 15 / 16),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: mean peak, kN", 26.9),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: CoV", 0.17),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: valid fraction", 15 / 16),
 ]
 
 

@@ -288,7 +288,7 @@ def cmd_calibrate(args) -> int:
         _print_json(summary)
     else:
         e, v, h = summary["error_percent"], summary["verified"], summary["holdout"]
-        n = study.specimen.ensemble
+        n = summary["packings"]["verified"]           # the verification's own count
         if summary["validity_warning"]:
             print(f"warning: {summary['validity_warning']}")
         print(f"{study.name}: estimate " + ", ".join(

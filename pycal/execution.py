@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import os
 import sys
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 
 from tqdm import tqdm
 
 from .run import run_study
-from .specimen import load_packing
+from .specimen import load_packing, packing_path
 from .store import Store
 from .study import Study
 
@@ -32,6 +32,19 @@ def check_scheduler(address: str, timeout_s: float) -> None:
                            "--scheduler to run on this machine's cores") from None
 
 
+def build_packings(specs: set, store: Store, workers: int) -> None:
+    """Build each packing not yet in the store once, before the runs, in `workers` processes
+    (a C35 packing takes 2.3 s of Python: the demo's 64 new packings took 144 s one at a
+    time)."""
+    missing = sorted((s for s in specs if not packing_path(s, store.root).exists()),
+                     key=lambda s: s.seed)
+    if len(missing) > 1 and workers > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(missing))) as pool:
+            list(pool.map(load_packing, missing, [store.root] * len(missing)))
+    for spec in specs:
+        load_packing(spec, store.root)       # the rest, and a check that each one is there
+
+
 def run_one(study: Study, store_root: str) -> dict:
     """One run (a picklable task for Dask)."""
     return run_study(study, Store(store_root))
@@ -41,8 +54,7 @@ def run_studies(studies: list[Study], store: Store, *, workers: int | None = Non
                 scheduler: str | None = None, progress: bool = True,
                 label: str = "runs") -> list[dict]:
     """Run every study at its initial values; results in the order given."""
-    for spec in {s.specimen for s in studies}:     # build each packing once, before the pool
-        load_packing(spec, store.root)
+    build_packings({s.specimen for s in studies}, store, workers or os.cpu_count() or 1)
     results: list[dict | None] = [None] * len(studies)
     # a progress bar on a terminal only: piped or logged output stays free of its redraws
     bar = tqdm(total=len(studies), desc=label, unit="run", leave=False,

@@ -232,7 +232,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     _plot_curves(cal, folder / "curves.png")
     cracks = plot_cracks(cal.main[1], main_result["run_dir"], folder / "cracks.png",
                          cal.store.root)
-    n = cal.main[1].specimen.ensemble
+    n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
     stopped = summary["stopped_by"]
     lines = [f"# Calibration of `{study.name}`", "",

@@ -215,10 +215,15 @@ def build_packing(spec: Specimen) -> Packing:
                    width_m=(spec.width_mm or 0.0) * 1e-3, height_m=(spec.height_mm or 0.0) * 1e-3)
 
 
+def packing_path(spec: Specimen, store_root: Path) -> Path:
+    """Where the store keeps a packing: specimens/<its hash>.npz."""
+    return Path(store_root) / "specimens" / f"{specimen_hash(spec)}.npz"
+
+
 def load_packing(spec: Specimen, store_root: Path) -> Packing:
     """The packing for `spec`, from the cache under `store_root/specimens/` or built now."""
-    folder = Path(store_root) / "specimens"
-    path = folder / f"{specimen_hash(spec)}.npz"
+    path = packing_path(spec, store_root)
+    folder = path.parent
     if path.exists():
         z = np.load(path)
         return Packing(x_m=z["x_m"], r_m=z["r_m"], bonds=z["bonds"],
