@@ -86,6 +86,13 @@ def expected_peak_mm(study: Study) -> float:
     return STRAIN_LAW * m.sigma_c / (m.E_c * 1e3) * study.specimen.height_mm
 
 
+def outline_m(packing: Packing) -> tuple[float, float]:
+    """The packed rectangle's width and height: its discs' extent (the platens touch its top
+    and bottom discs)."""
+    x, r = packing.x_m[:, 0], packing.r_m
+    return float(np.max(x + r) - np.min(x - r)), packing.platen_top_m - packing.platen_bottom_m
+
+
 def platen_mu(study: Study) -> float:
     f = study.loading.platen_friction
     return study.initial.mu if f is None else f
@@ -94,10 +101,10 @@ def platen_mu(study: Study) -> float:
 def deck_context(study: Study, packing: Packing) -> dict:
     """Everything the compression deck and its data file need, as numbers."""
     type_of, types = bond_types(packing, study.numerics.bond_types)
-    x, y, r = packing.x_m[:, 0], packing.x_m[:, 1], packing.r_m
+    x, r = packing.x_m[:, 0], packing.r_m
     r_max = float(r.max())
-    top, bottom = float(np.max(y + r)), float(np.min(y - r))
-    width, height = float(np.max(x + r) - np.min(x - r)), top - bottom
+    top, bottom = packing.platen_top_m, packing.platen_bottom_m
+    width, height = outline_m(packing)
     max_mm = study.loading.max_displacement_mm or min(
         MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study),
         MAX_DISPLACEMENT_OVER_HEIGHT * study.specimen.height_mm)
@@ -201,10 +208,7 @@ def assess(curve: np.ndarray, cracks: np.ndarray, height_mm: float, status: str,
 def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
                 status: str) -> dict:
     """What a lab reads off the curve and the crack map (cracks' y about the centre)."""
-    height_m = float(np.max(packing.x_m[:, 1] + packing.r_m) -
-                       np.min(packing.x_m[:, 1] - packing.r_m))
-    width = float(np.max(packing.x_m[:, 0] + packing.r_m) -
-                  np.min(packing.x_m[:, 0] - packing.r_m))
+    width, height_m = outline_m(packing)
     section_m2 = width * packing.thickness_m
     empty = {"peak_load_kN": None, "peak_displacement_mm": None, "peak_stress_MPa": None,
              "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
