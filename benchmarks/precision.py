@@ -25,8 +25,11 @@ from pycal.store import Store
 from pycal.study import load_study
 
 C35 = Path(__file__).resolve().parent.parent / "decks" / "c35" / "study.yaml"
-PACKINGS = {"8": ["calibration.verify_packings=8", "calibration.holdout=8"],
-            "16": ["calibration.verify_packings=16", "calibration.holdout=16"],
+# fixed counts switch the sequential rule off: decks/c35 ships it on
+PACKINGS = {"8": ["calibration.verify_packings=8", "calibration.holdout=8",
+                  "calibration.precision_percent=0"],
+            "16": ["calibration.verify_packings=16", "calibration.holdout=16",
+                   "calibration.precision_percent=0"],
             "seq 5 %": ["calibration.verify_packings=8", "calibration.holdout=8",
                         "calibration.precision_percent=5", "calibration.max_packings=48"]}
 

@@ -119,6 +119,8 @@ def _ensemble_means(rows: list[dict]) -> list[dict]:
         if row["ok"]:
             for resp in RESPONSES:
                 row[resp], row[RESPONSE_SE[resp]] = mean_se(m[resp] for m in members)
+            row["members"] = [{"seed": m["seed"], "status": "ok",
+                               **{resp: m[resp] for resp in RESPONSES}} for m in members]
         out.append(row)
     return out
 
@@ -156,6 +158,35 @@ def _line_rows(rows: list[dict], x0: dict, p: str) -> list[dict]:
 T_MIN = 2.0        # the cheap design's rule: a slope counts when |slope| >= 2 se (95 %)
 
 
+def _member_value(member: dict, response: str):
+    """A packing's value of a (stacked) response: `test.quantity` is that test's member."""
+    test, _, quantity = response.rpartition(".")
+    if member.get("status") != "ok" or (test and member.get("test") != test):
+        return None
+    return member.get(quantity)
+
+
+def paired_slope_se(sel: list[dict], xs: np.ndarray, response: str) -> float | None:
+    """The slope's standard error from the packings themselves: every seed that is ok at every
+    point of the line gives its own slope, and the se is their sd / sqrt(n). With common seeds
+    at every state point a packing's offset cancels in its slope, so this is far smaller than
+    the error the means' own se imply (they treat the points as independent). None when fewer
+    than two seeds have the whole line, or a row has no members (a table of means)."""
+    per_seed: dict = {}
+    for k, row in enumerate(sel):
+        if not row.get("members"):
+            return None
+        for m in row["members"]:
+            value = _member_value(m, response)
+            if value is not None:
+                per_seed.setdefault((m.get("test"), m["seed"]), {})[k] = value
+    slopes = [np.polyfit(xs, [v[k] for k in range(len(sel))], 1)[0]
+              for v in per_seed.values() if len(v) == len(sel)]
+    if len(slopes) < 2:
+        return None
+    return float(np.std(slopes, ddof=1) / math.sqrt(len(slopes)))
+
+
 def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: float = 0.7,
               source: str = "results", responses: tuple = RESPONSES, rule: str = "r2") -> Fit:
     """Fit each parameter's line, for each response, over the rows where the others sit at X0
@@ -183,6 +214,8 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
         valid[p] = [(float(row[p]), _fraction(row.get("valid_fraction"))) for row in sel]
         for k, resp in enumerate(responses):
             slope, _, rr, se = _line(xs, ys[k], ses[k])
+            paired = paired_slope_se(sel, xs, resp)
+            se = se if paired is None else paired
             slopes[resp][p], r2[resp][p], slope_se[resp][p] = slope, rr, se
             kept = abs(slope) >= T_MIN * se if rule == "t" else rr >= threshold
             coefficients[resp][p] = slope if kept else 0.0
@@ -267,7 +300,8 @@ def _responses_markdown(fit: Fit, parameters: list[str]) -> str:
 def _rule_text(fit: Fit) -> str:
     if fit.rule == "t":
         return (f"Slopes smaller than {T_MIN:g} of their standard errors are set to 0 (fitted "
-                "slopes in fit.json).")
+                "slopes in fit.json). A slope's standard error is that of the packings' own "
+                "slopes (the same seeds at every point), where the members are known.")
     return f"Slopes with R^2 below {fit.threshold} are set to 0 (fitted slopes in fit.json)."
 
 

@@ -65,9 +65,11 @@ def run_points(study: Study, points: list[dict], store: Store, *, workers: int |
 
 def table_rows(points: list[dict], results: list[dict], extra: tuple = ()) -> list[dict]:
     """One row per state point: the ensemble means with their standard errors (and the
-    `extra` keys: a joint calibration's stacked quantities)."""
+    `extra` keys: a joint calibration's stacked quantities), and its members (the fit's paired
+    slope errors come from them)."""
     return [{**x, **{k: r.get(k) for k in (*TABLE_COLUMNS, *extra) if k not in x},
-             "ensemble": r.get("ensemble", 1)} for x, r in zip(points, results, strict=True)]
+             "ensemble": r.get("ensemble", 1), "members": r.get("members")}
+            for x, r in zip(points, results, strict=True)]
 
 
 def member_rows(points: list[dict], results: list[dict]) -> list[dict]:

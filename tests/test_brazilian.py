@@ -195,6 +195,35 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
     assert np.loadtxt(tmp_path / "deck" / "curve.txt")[:, 1].max() > 1.5 * ours[:, 1].max()
 
 
+def test_cundall_damping_is_defined_only_when_its_coefficient_is_not_zero(small_result,
+                                                                         tmp_path):
+    """At local_damping 0 the deck defines no damping/cundall fix (it would change no force and
+    cost a pass over the discs each step); `-var local_damping 0.7` defines it, and it takes
+    kinetic energy out of the loading before the peak."""
+    import subprocess
+
+    from pycal.lammps_env import lmp_executable
+
+    proc = pycal("render", SMALL, "-o", tmp_path / "deck")
+    assert proc.returncode == 0, proc.stderr
+    # the log echoes each command as it is executed (once per variable substituted)
+    defined = re.compile(r"^fix\s+damping\s+all\s+damping/cundall\s+(\S+)\s+(\S+)\s*$", re.M)
+    assert not defined.search((Path(small_result["run_dir"]) / "log.lammps").read_text())
+    lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian", "-var", "local_damping",
+                          "0.7"], cwd=tmp_path / "deck", capture_output=True, text=True,
+                         timeout=600)
+    assert lmp.returncode == 0, lmp.stdout[-2000:]
+    log = (tmp_path / "deck" / "log.lammps").read_text()
+    assert ("0.7", "0.7") in [m.groups() for m in defined.finditer(log)]
+    damped, ours = np.loadtxt(tmp_path / "deck" / "curve.txt"), _curve(small_result)
+    # the kinetic energy (column 4) over the first half of the travel to the peak
+
+    def early_kinetic(c):
+        return c[: max(2, int(np.argmax(c[:, 1])) // 2), 4].mean()
+    # measured 0.72 of the undamped deck's; without the fix the two runs are identical (1.0)
+    assert early_kinetic(damped) < 0.85 * early_kinetic(ours)
+
+
 def test_a_packing_mirrored_top_to_bottom_gives_the_mirrored_test(small_study, small_result,
                                                                   store, tmp_path):
     """The deck favours neither jaw: the same packing mirrored top to bottom (its jaws are

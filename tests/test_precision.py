@@ -95,6 +95,39 @@ def test_the_cheap_design_keeps_a_slope_of_at_least_two_standard_errors(t, kept)
     assert fit_table(rows, x0, ["sigma_c"]).coefficients["peak_load_kN"]["sigma_c"] != 0
 
 
+def test_the_slope_error_comes_from_the_packings_own_slopes():
+    """Common seeds: four packings sit 3 kN apart at every point (the means' se is about
+    1.3 kN), but their slopes differ by only 0.1 kN/MPa. The slope's se is the sd of the four
+    packings' own slopes over sqrt(4), so a slope of 1 kN/MPa is 24 se and kept; judged by the
+    means' se as if the points were independent (a table of means only) it is about 1.1 se and
+    would be dropped."""
+    x0 = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 30.0, "tau_c": 45.0}
+    offsets, slopes = [-3.0, -1.0, 1.0, 3.0], [0.9, 1.0, 1.1, 1.0]
+    rows = []
+    for dx in (-1.0, 0.0, 1.0):
+        members = [{"seed": k + 1, "status": "ok", "peak_load_kN": 10.0 + o + b * dx,
+                    "peak_displacement_mm": 0.1 + 0.01 * dx}
+                   for k, (o, b) in enumerate(zip(offsets, slopes, strict=True))]
+        loads = [m["peak_load_kN"] for m in members]
+        rows.append({**x0, "sigma_c": 30.0 + dx, "peak_load_kN": float(np.mean(loads)),
+                     "peak_load_se_kN": float(np.std(loads, ddof=1) / 2),
+                     "peak_displacement_mm": 0.1 + 0.01 * dx,
+                     "peak_displacement_se_mm": 0.001, "members": members})
+    fit = fit_table(rows, x0, ["sigma_c"], rule="t")
+    assert fit.slope_se["peak_load_kN"]["sigma_c"] == pytest.approx(
+        np.std(slopes, ddof=1) / 2, rel=1e-9)
+    assert fit.coefficients["peak_load_kN"]["sigma_c"] == pytest.approx(1.0)
+    means_only = fit_table([{k: v for k, v in r.items() if k != "members"} for r in rows], x0,
+                           ["sigma_c"], rule="t")
+    assert means_only.slope_se["peak_load_kN"]["sigma_c"] > 0.5
+    assert means_only.coefficients["peak_load_kN"]["sigma_c"] == 0.0
+    # a packing missing at one point of the line is left out of the paired slopes
+    rows[0]["members"] = rows[0]["members"][1:]
+    partial = fit_table(rows, x0, ["sigma_c"], rule="t")
+    assert partial.slope_se["peak_load_kN"]["sigma_c"] == pytest.approx(
+        np.std(slopes[1:], ddof=1) / math.sqrt(3), rel=1e-9)
+
+
 def test_bad_precision_settings_are_refused(tmp_path):
     from pycal.study import StudyError
     for item, key in (("calibration.design=fast", "calibration.design"),
@@ -106,3 +139,40 @@ def test_bad_precision_settings_are_refused(tmp_path):
         assert err.value.key == key, (item, err.value)
     assert load_study(SMALL, ["calibration.design=cheap"]).calibration.design == "cheap"
     assert replace(load_study(SMALL).calibration).design == "paper"
+
+
+def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp_path, store):
+    """A `tests:` study of one compression test has no splitting load: the sequential rule
+    makes the compression test's own mean load (its UCS times the section) precise, and stops
+    at the first batch of four whose half-width, recomputed from the members, is within it."""
+    import yaml
+
+    from .conftest import ROOT
+
+    rect = yaml.safe_load((ROOT / "decks" / "small-compression" / "study.yaml").read_text())
+    raw = {"name": "press-only", "numerics": rect["numerics"], "initial": rect["initial"],
+           "steps": {"sigma_c": 3.0},
+           "calibration": {"verify_packings": 4, "precision_percent": PRESS_PRECISION,
+                           "max_packings": 12},
+           "tests": {"press": {"scene": "compression", "specimen": rect["specimen"],
+                               "target": {"peak_stress_MPa": 30.0}}}}
+    path = tmp_path / "press" / "study.yaml"
+    path.parent.mkdir()
+    path.write_text(yaml.safe_dump(raw))
+    cal = Calibration(load_study(path), store, workers=2, progress=False)
+    step = cal._measure("estimate", cal.study.initial.as_dict())
+    loads = [m["peak_load_kN"] for m in step.result["members"]]
+
+    def half(values):
+        return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
+
+    n = len(loads)
+
+    assert n % BATCH_PACKINGS == 0 and n <= 12
+    assert half(loads) <= PRESS_PRECISION or n == 12
+    assert all(half(loads[:k]) > PRESS_PRECISION for k in range(BATCH_PACKINGS, n,
+                                                                 BATCH_PACKINGS))
+    assert half_width_percent(step.result, "press.peak_load_kN") == pytest.approx(half(loads))
+
+
+PRESS_PRECISION = 11    # the first four packings give 10.5 %, eight 15.3 %, twelve 10.9 %

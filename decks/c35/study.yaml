@@ -20,7 +20,9 @@ loading:
   drop_fraction: 0.3
   strip: {thickness_mm: 3.2, width_mm: 25, modulus_GPa: 0.27}
 numerics:
-  timestep_factor: 0.5
+  # 0.6 of the stiffest mode's limit, not the library's 0.5: 19 % less time a run, and the
+  # 8-packing mean load moved -0.02 % (displacement +0.05 %; benchmarks/cuts.py)
+  timestep_factor: 0.6
 initial:
   E_c: 9.0
   kn_ks: 1.0
