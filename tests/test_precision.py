@@ -55,15 +55,20 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     cal = _calibration(store, precision_percent=30, max_packings=16)
     step = cal._measure("estimate", cal.study.initial.as_dict())
     peaks = [m["peak_load_kN"] for m in step.result["members"]]
+    _assert_stopped_at_the_first_precise_batch(peaks, 30, 16)
+    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
 
-    def half(values):
-        return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
 
-    n = len(peaks)
-    assert n % BATCH_PACKINGS == 0 and n <= 16
-    assert half(peaks) <= 30 or n == 16
-    assert all(half(peaks[:k]) > 30 for k in range(BATCH_PACKINGS, n, BATCH_PACKINGS))
-    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(half(peaks))
+def _half(values) -> float:
+    """The 95 % half-width of the mean, % of it, recomputed from the members."""
+    return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
+
+
+def _assert_stopped_at_the_first_precise_batch(values, precision: float, cap: int) -> None:
+    n = len(values)
+    assert n % BATCH_PACKINGS == 0 and n <= cap
+    assert _half(values) <= precision or n == cap
+    assert all(_half(values[:k]) > precision for k in range(BATCH_PACKINGS, n, BATCH_PACKINGS))
 
 
 def test_the_cheap_design_takes_x0_and_one_step_each_side():
@@ -162,17 +167,8 @@ def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp
     cal = Calibration(load_study(path), store, workers=2, progress=False)
     step = cal._measure("estimate", cal.study.initial.as_dict())
     loads = [m["peak_load_kN"] for m in step.result["members"]]
-
-    def half(values):
-        return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
-
-    n = len(loads)
-
-    assert n % BATCH_PACKINGS == 0 and n <= 12
-    assert half(loads) <= PRESS_PRECISION or n == 12
-    assert all(half(loads[:k]) > PRESS_PRECISION for k in range(BATCH_PACKINGS, n,
-                                                                 BATCH_PACKINGS))
-    assert half_width_percent(step.result, "press.peak_load_kN") == pytest.approx(half(loads))
+    _assert_stopped_at_the_first_precise_batch(loads, PRESS_PRECISION, 12)
+    assert half_width_percent(step.result, "press.peak_load_kN") == pytest.approx(_half(loads))
 
 
 PRESS_PRECISION = 11    # the first four packings give 10.5 %, eight 15.3 %, twelve 10.9 %
