@@ -270,7 +270,11 @@ def test_rendered_deck_holds_only_known_commands(tmp_path, store_root):
     for text in (deck, bonds):
         for line in text.splitlines():
             line = line.split("#")[0].strip()
-            if line and line != "include         bonds.lmp":
+            if line.startswith("if "):
+                # a condition on the deck's own variables and one known command, quoted
+                cond = re.fullmatch(r'if\s+"\$\{\w+\} > 0"\s+then\s+"([^"]+)"', line)
+                assert cond and cond.group(1).split()[0] in ALLOWED_COMMANDS, line
+            elif line and line != "include         bonds.lmp":
                 assert line.split()[0] in ALLOWED_COMMANDS, line
         assert not re.search(r"\b(shell|python|jump|label)\b", re.sub(r"#.*", "", text))
     assert os.path.basename(re.search(r"read_data\s+(\S+)", deck).group(1)) == "specimen.data"
