@@ -41,12 +41,12 @@ README = [
     ("mapping: sliding contact force ratio mu", 1.0),
     ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
     ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
-    ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", 74.15),
+    ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", 74.28),
     ("small disc, seed 1, initial values: peak load, kN", 6.971),
     ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
-    ("C35 at the 8-packing demo estimate, seeds 1-16: mean peak, kN", 26.9),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: mean peak, kN", 26.88),
     ("C35 at the 8-packing demo estimate, seeds 1-16: CoV", 0.17),
-    ("C35 at the 8-packing demo estimate, seeds 1-16: valid fraction", 15 / 16),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: valid fraction", 13 / 16),
 ]
 
 
