@@ -52,10 +52,9 @@ def _same_line(printed: str, shown: str) -> bool:
     figure moves it by more."""
     if printed == shown:
         return True
-    a, b = NUMBER.split(printed), NUMBER.split(shown)
-    xs, ys = NUMBER.findall(printed), NUMBER.findall(shown)
-    if a != b or len(xs) != len(ys):
+    if NUMBER.split(printed) != NUMBER.split(shown):     # the text between the numbers
         return False
+    xs, ys = NUMBER.findall(printed), NUMBER.findall(shown)
     for x, y in zip(xs, ys, strict=True):
         decimals = len(x.split(".")[1])
         if len(y.split(".")[1]) != decimals or abs(float(x) - float(y)) > 1.5 * 10**-decimals:
