@@ -18,6 +18,24 @@ from .validity import assess
 TEMPLATE = "in.brazilian.j2"
 CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
                  "specimen_mm", "lateral_mm")
+# curve.csv's column of each displacement a lab may read (`target.displacement`): the platens'
+# travel (strips included, what a crosshead reads) and the disc's own shortening
+DISPLACEMENT_COLUMN = {"platens": 0, "specimen": 5}
+DISPLACEMENT_LABEL = {"platens": "platen displacement (mm)",
+                      "specimen": "specimen displacement (mm)"}
+
+
+def displacement_of(study: Study) -> str:
+    """Which displacement the study's lab measured: `target.displacement` (default specimen)."""
+    return study.target.displacement if study.target is not None else "specimen"
+
+
+def load_displacement(curve: np.ndarray, which: str) -> np.ndarray:
+    """The curve as rows (displacement mm, load kN) in the displacement `which` names: every
+    plot and comparison of a splitting curve reads it through here, so its peak lies on it."""
+    if len(curve) == 0:
+        return np.empty((0, 2))
+    return curve[:, [DISPLACEMENT_COLUMN[which], 1]]
 
 
 def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
@@ -41,7 +59,10 @@ def summary(curve: np.ndarray) -> dict:
             "platen_displacement_mm": float(curve[peak, 0]),
             "specimen_displacement_mm": float(curve[peak, 5]),
             "lateral_expansion_mm": float(curve[peak, 6]), **steadiness(curve, peak),
-            "initial_slope_kN_per_mm": initial_slope_kN_per_mm(curve[:, :2])}
+            "initial_slope_kN_per_mm": initial_slope_kN_per_mm(
+                load_displacement(curve, "specimen")),
+            "platen_initial_slope_kN_per_mm": initial_slope_kN_per_mm(
+                load_displacement(curve, "platens"))}
 
 
 def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
@@ -59,8 +80,10 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
 
 
 def with_displacement(result: dict, study: Study) -> dict:
-    """`peak_displacement_mm` is the displacement the lab measured (`target.displacement`):
-    the disc's own shortening (stored default) or the platens' travel, strips included."""
-    if study.target is not None and study.target.displacement == "platens":
-        return {**result, "peak_displacement_mm": result.get("platen_displacement_mm")}
+    """`peak_displacement_mm` and `initial_slope_kN_per_mm` are in the displacement the lab
+    measured (`target.displacement`): the disc's own shortening (stored default) or the
+    platens' travel, strips included."""
+    if displacement_of(study) == "platens":
+        return {**result, "peak_displacement_mm": result.get("platen_displacement_mm"),
+                "initial_slope_kN_per_mm": result.get("platen_initial_slope_kN_per_mm")}
     return result

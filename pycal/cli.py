@@ -60,8 +60,10 @@ def cmd_run(args) -> int:
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
     if study.specimen.ensemble == 1 and result.get("run_dir"):
+        from .brazilian import displacement_of
         from .report import plot_run_curve
-        result["curve_png"] = str(plot_run_curve(result["run_dir"]))
+        which = displacement_of(study) if study.scene == "brazilian" else "platens"
+        result["curve_png"] = str(plot_run_curve(result["run_dir"], which))
     if not args.json:
         if study.specimen.ensemble == 1:
             _print_result(study.name, result)

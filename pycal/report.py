@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .brazilian import DISPLACEMENT_LABEL, displacement_of, load_displacement
 from .calibrate import runs_text
 from .ensemble import valid_count
 from .fit import fit_markdown, plot_fit
@@ -28,18 +29,25 @@ def load_curve(run_dir: str | None) -> np.ndarray:
     return np.loadtxt(Path(run_dir) / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
 
 
-def plot_run_curve(run_dir: str) -> Path:
-    """curve.png beside a run's curve.csv: load and the two platen loads against displacement."""
+def splitting_curve(run_dir: str | None, which: str) -> np.ndarray:
+    """A splitting run's (displacement mm, load kN) rows in the displacement `which` names."""
+    return load_displacement(load_curve(run_dir), which)
+
+
+def plot_run_curve(run_dir: str, which: str = "platens") -> Path:
+    """curve.png beside a run's curve.csv: load and the two platen loads against the
+    displacement `which` names (a splitting run's target displacement; platens otherwise)."""
     plt = _plt()
     c = load_curve(run_dir)
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     if len(c):
-        ax.plot(c[:, 0], c[:, 2], color="0.6", lw=0.8, label="top platen")
-        ax.plot(c[:, 0], c[:, 3], color="0.8", lw=0.8, label="bottom platen")
-        ax.plot(c[:, 0], c[:, 1], "k", lw=1.5, label="load (mean)")
+        x = load_displacement(c, which)[:, 0]
+        ax.plot(x, c[:, 2], color="0.6", lw=0.8, label="top platen")
+        ax.plot(x, c[:, 3], color="0.8", lw=0.8, label="bottom platen")
+        ax.plot(x, c[:, 1], "k", lw=1.5, label="load (mean)")
         p = int(np.argmax(c[:, 1]))
-        ax.plot(c[p, 0], c[p, 1], "r*", ms=12, label=f"peak {c[p, 1]:.4g} kN at {c[p, 0]:.4g} mm")
-    ax.set_xlabel("platen displacement (mm)")
+        ax.plot(x[p], c[p, 1], "r*", ms=12, label=f"peak {c[p, 1]:.4g} kN at {x[p]:.4g} mm")
+    ax.set_xlabel(DISPLACEMENT_LABEL[which])
     ax.set_ylabel("load (kN)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -54,7 +62,8 @@ def plot_run_curve(run_dir: str) -> Path:
 
 def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> dict:
     """Curve R^2 against the target curve and relative load errors (%) at given displacements
-    (the paper's Table 5), on the part of the target curve up to the simulated run's end."""
+    (the paper's Table 5), on the part of the target curve up to the simulated run's end.
+    `curve` is (displacement, load) in the target's own displacement (`splitting_curve`)."""
     tgt = np.array(target_curve)
     if len(curve) < 2 or len(tgt) < 2:
         return {}
@@ -75,12 +84,13 @@ def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> di
 def _plot_curves(cal, path: Path) -> None:
     """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
-    t = cal.study.target
+    t = cal.main[1].target
+    which = t.displacement
     best = cal.best()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax in axes:
         for n, step in enumerate(cal.history):
-            c = load_curve(step.result.get("run_dir"))
+            c = splitting_curve(step.result.get("run_dir"), which)
             if not len(c):
                 continue
             colour, ls = {"initial": ("k", "-"), "jump": ("0.55", "--")}.get(
@@ -92,7 +102,7 @@ def _plot_curves(cal, path: Path) -> None:
             tc = np.array(t.curve)
             ax.plot(tc[:, 0], tc[:, 1], "k:", lw=2, label="target curve")
         ax.plot([t.peak_displacement_mm], [t.peak_load_kN], "r*", ms=14, label="target peak")
-        ax.set_xlabel("platen displacement (mm)")
+        ax.set_xlabel(DISPLACEMENT_LABEL[which])
         ax.set_ylabel("load (kN)")
         ax.grid(alpha=0.3)
     axes[1].set_xlim(0, 1.4 * t.peak_displacement_mm)
@@ -178,24 +188,35 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
     return counts
 
 
-def _plot_band(result: dict, target: dict, path: Path) -> None:
+def band_members(result: dict, which: str) -> list[tuple[np.ndarray, tuple[float, float]]]:
+    """Each member's curve at the estimate in the displacement `which` names, with its peak
+    (displacement, load) as the ensemble reports it: the band plots these, so each peak lies
+    on its own curve."""
+    out = []
+    for m in result.get("members", []):
+        c = splitting_curve(m.get("run_dir"), which)
+        if len(c) and m.get("peak_load_kN") is not None:
+            out.append((c, (m["peak_displacement_mm"], m["peak_load_kN"])))
+    return out
+
+
+def _plot_band(result: dict, target: dict, which: str, path: Path) -> None:
     """Every member's curve at the estimate, their mean and its +- 1 sd band, the target."""
     plt = _plt()
-    curves = [load_curve(m.get("run_dir")) for m in result.get("members", [])]
-    curves = [c for c in curves if len(c)]
+    members = band_members(result, which)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    if curves:
-        grid = np.linspace(0, min(c[-1, 0] for c in curves), 200)     # while all still load
-        loads = np.array([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
-        for c, m in zip(curves, result["members"], strict=False):
+    if members:
+        grid = np.linspace(0, min(c[-1, 0] for c, _ in members), 200)   # while all still load
+        loads = np.array([np.interp(grid, c[:, 0], c[:, 1]) for c, _ in members])
+        for c, peak in members:
             ax.plot(c[:, 0], c[:, 1], color="0.7", lw=0.8)
-            ax.plot(m["peak_displacement_mm"], m["peak_load_kN"], "o", color="0.5", ms=3)
+            ax.plot(*peak, "o", color="0.5", ms=3)
         mean, sd = loads.mean(axis=0), loads.std(axis=0)
         ax.fill_between(grid, mean - sd, mean + sd, color="C0", alpha=0.25, label="mean +- 1 sd")
-        ax.plot(grid, mean, color="C0", lw=2, label=f"mean of {len(curves)} packings")
+        ax.plot(grid, mean, color="C0", lw=2, label=f"mean of {len(members)} packings")
     ax.plot([target["peak_displacement_mm"]], [target["peak_load_kN"]], "r*", ms=14,
             label="target peak")
-    ax.set_xlabel("jaw displacement (mm)")
+    ax.set_xlabel(DISPLACEMENT_LABEL[which])
     ax.set_ylabel("load (kN)")
     _finish(plt, fig, ax, path)
 
@@ -290,7 +311,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(main_result, target, folder / "band.png")
+        _plot_band(main_result, target, displacement_of(cal.main[1]), folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
@@ -324,9 +345,10 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "## Curves and history", "", "![curves](curves.png)", "",
               "![history](history.png)", ""]
     if study.target.curve:
-        cmp_best = curve_comparison(load_curve(main_result["run_dir"]), study.target.curve,
-                                    study.target.error_displacements_mm)
-        cmp_init = curve_comparison(load_curve(cal.history[0].result["run_dir"]),
+        which = displacement_of(study)
+        cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], which),
+                                    study.target.curve, study.target.error_displacements_mm)
+        cmp_init = curve_comparison(splitting_curve(cal.history[0].result["run_dir"], which),
                                     study.target.curve, study.target.error_displacements_mm)
         summary["curve"] = {"initial": cmp_init, "estimate": cmp_best}
         lines += ["## Curve match (the Table 5 analogue)", "",
