@@ -25,12 +25,14 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import joint
+from . import jump as jump_rules
 from .brazilian import initial_slope_kN_per_mm
 from .ensemble import valid_count
 from .fit import fit_table, stiffness_slopes
@@ -40,13 +42,16 @@ from .store import Store
 from .study import PARAMETERS, Study, StudyError
 from .sweep import DESIGN_OFFSETS, check_design, design, member_rows, table_rows
 
-JUMP_RUNS = 4             # at most: the run at X0 plus three rescaled runs
 BATCH_PACKINGS = 4        # sequential verification and hold-out add packings four at a time
 # an estimate is a calibration of valid tests when at least 3 of 4 packings there are valid
 # (one packing's verdict can flip under a 0.02 % change: the fraction is the figure)
 VALID_FRACTION_REQUIRED = 0.75
-JUMP_GOOD_ENOUGH = 0.05   # stop jumping once both errors are below 5 %
 TRUST_RADIUS = 1.0        # secant steps: at most one sweep step from the best point
+
+
+class CalibrationStopped(RuntimeError):
+    """A valid study whose calibration cannot reach its target (exit 1, not 2): where it
+    stopped and why. The runs so far stay in the store; `Calibration.history` holds them."""
 
 
 @dataclass
@@ -115,33 +120,40 @@ def _project(x: dict, study: Study, keep: tuple[str, ...]) -> dict:
     return full(out.x)
 
 
-# d(log F, log d) / d(log s, log e) for strengths scaled by s and E_c by e: the physics laws
-# F ~ strength, d ~ strength / E_c. Broyden-updated from each jump run.
-JUMP_JACOBIAN = np.array([[1.0, 0.0], [1.0, -1.0]])
+def check_constraints(study: Study) -> None:
+    """Refuse constraints that no physical values hold together with the fixed ones: that is
+    the file's fault (exit 2). Any other set can always be met by a projection, so the
+    constraints never stop a calibration later."""
+    from scipy.optimize import linprog
+
+    from .optimize import PHYSICAL_LOWER
+
+    if not study.constraints:
+        return
+    movable = [p for p in PARAMETERS if p not in study.fixed]
+    rows, rhs = [], []
+    for c in study.constraints:       # sum c_p x_p >= rhs, as -sum c_p x_p <= -rhs
+        coef = dict(c.coefficients)
+        rows.append([-coef.get(p, 0.0) for p in movable])
+        rhs.append(-(c.rhs - sum(coef.get(p, 0.0) * v for p, v in study.fixed.items())))
+    out = linprog(np.zeros(len(movable)), A_ub=np.array(rows).reshape(-1, len(movable)),
+                  b_ub=rhs, bounds=[(PHYSICAL_LOWER[p], None) for p in movable],
+                  method="highs")
+    if out.status == 2:
+        texts = ", ".join(c.text for c in study.constraints)
+        raise StudyError(study.path, "constraints", f"{texts} cannot hold together with the "
+                         "fixed values at any positive microparameters")
 
 
-def jump(study: Study, x: dict, result: dict, target: dict, jacobian: np.ndarray,
-         keys: tuple = joint.JUMP_KEYS) -> dict:
-    """One quasi-Newton step in log space from `x` toward the target (strengths, E_c): `keys`
-    name the splitting test's peak load and displacement."""
-    load, disp = keys
-    miss = np.log([target[load] / result[load], target[disp] / result[disp]])
-    log_s, log_e = np.linalg.solve(jacobian, miss)
-    new = dict(x)
-    new["sigma_c"] *= float(np.exp(log_s))
-    new["tau_c"] *= float(np.exp(log_s))
-    new["E_c"] *= float(np.exp(log_e))
+def jump_point(study: Study, x0: dict, log_s: float, log_e: float) -> dict:
+    """X0 with the strengths scaled by s and E_c by e (fixed values held), projected onto the
+    constraints."""
+    new = dict(x0)
+    new["sigma_c"] *= math.exp(log_s)
+    new["tau_c"] *= math.exp(log_s)
+    new["E_c"] *= math.exp(log_e)
     new.update(study.fixed)
     return _project(new, study, keep=("sigma_c", "E_c"))
-
-
-def _jump_update(jacobian: np.ndarray, before: Step, after: Step) -> np.ndarray:
-    du = np.log([after.x["sigma_c"] / before.x["sigma_c"], after.x["E_c"] / before.x["E_c"]])
-    dw = np.log(after.response / before.response)
-    if du @ du <= 0:
-        return jacobian
-    updated = jacobian + np.outer(dw - jacobian @ du, du) / (du @ du)
-    return updated if abs(np.linalg.det(updated)) > 1e-3 else jacobian
 
 
 class Calibration:
@@ -152,6 +164,14 @@ class Calibration:
                              "peak_load_kN and target.peak_displacement_mm")
         if not study.free():
             raise StudyError(study.path, "steps", "no free parameter has a step")
+        # what the study file itself decides is refused now, before any run (exit 2): a sweep
+        # whose X0 - 2 dX leaves the physical range stays outside it at every centre (the
+        # steps scale with the centre), and a test that cannot run
+        x0 = study.initial.as_dict()
+        check_design(study, design(x0, {p: abs(v) for p, v in study.steps.items()},
+                                   study.free(), DESIGN_OFFSETS[study.calibration.design]))
+        joint.check_tests(study)
+        check_constraints(study)
         self.study, self.store = study, store
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
         # every test's target quantities, stacked (test.quantity in a study with tests:)
@@ -168,6 +188,7 @@ class Calibration:
         self.used: set = set()   # every run it read (started now or found in the store)
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
         self.notes: list[str] = []
+        self.phase = "the run at X0"   # where a stop happened, for its message
 
     def _run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
              record: bool = True) -> Step:
@@ -273,20 +294,33 @@ class Calibration:
                      source=str(self.study.path), anchor=anchor)
 
     def _jump(self, current: Step) -> Step:
-        """Up to JUMP_RUNS - 1 rescaling runs from `current`; the best of them."""
-        jacobian = JUMP_JACOBIAN.copy()
-        for _ in range(JUMP_RUNS - 1):
-            if _worst(current.errors) < JUMP_GOOD_ENOUGH * 100 and current.kind != "initial":
-                break
-            nxt = self._run("jump", jump(self.study, current.x, current.result, self.target,
-                                         jacobian, self.load_keys), plan=self._plan("first"),
-                            jump_only=bool(self.study.tests))
+        """Rescaling runs from X0 (`current`) by the rules of jump.py; the best of them."""
+        x0 = current.x
+        load, disp = self.load_keys
+        aim = (math.log(self.target[load]), math.log(self.target[disp]))
+        steps = [current]
+
+        def evaluate(log_s: float, log_e: float) -> jump_rules.Probe | None:
+            nxt = self._run("jump", jump_point(self.study, x0, log_s, log_e),
+                            plan=self._plan("first"), jump_only=bool(self.study.tests))
             if nxt.result["status"] not in ("ok", "no_peak"):
-                break
-            jacobian = _jump_update(jacobian, current, nxt)
-            if _worst(nxt.errors) < _worst(current.errors) or current.kind == "initial":
-                current = nxt
-        return current
+                self.notes.append(f"a jump run ended {nxt.result['status']} "
+                                  f"({nxt.result.get('reason', '')})")
+                return None
+            steps.append(nxt)
+            return self._probe(nxt, log_s, log_e)
+
+        probes = jump_rules.search(evaluate, self._probe(current, 0.0, 0.0), aim)
+        return steps[jump_rules.best(probes, aim)]
+
+    def _probe(self, step: Step, log_s: float, log_e: float) -> jump_rules.Probe:
+        """A jump run on the jump's log scales (its load and displacement against X0's)."""
+        r, (load, disp) = step.result, self.load_keys
+        return jump_rules.Probe(
+            log_s, log_e, math.log(r[load]), math.log(r[disp]),
+            teaches=(r["status"] == "ok" and r.get("valid") is True
+                     and r.get("quasi_static") is not False),
+            censored=r["status"] == "no_peak")
 
     def best(self) -> Step:
         """The verified run closest to the target, as `run` chose it."""
@@ -296,12 +330,23 @@ class Calibration:
         """The whole calibration: its phases in turn, then the summary (calibrate --json)."""
         start = time.perf_counter()
         iterations = self.study.calibration.iterations if iterations is None else iterations
-        current, centre, centre_steps = self._jump_phase()
-        fit, best, current = self._estimate_phase(current, centre, centre_steps)
-        best, done, fit_used, centre_steps = self._iterate(best, current, fit, centre_steps,
-                                                           iterations)
-        self._best = best
-        return self._summary(best, done, fit_used, centre_steps, start)
+        try:
+            current, centre, centre_steps = self._jump_phase()
+            self.phase = "the sweep round the jump point"
+            fit, best, current = self._estimate_phase(current, centre, centre_steps)
+            self.phase = "the iterations"
+            best, done, fit_used, centre_steps = self._iterate(best, current, fit,
+                                                               centre_steps, iterations)
+            self._best = best
+            self.phase = "the held-out check"
+            return self._summary(best, done, fit_used, centre_steps, start)
+        except StudyError as exc:
+            # the study was checked before the first run: what stops a calibration now is
+            # where its target leads (a constraint that cannot hold there, a target out of the
+            # fitted model's reach), not the file
+            raise CalibrationStopped(f"{self.study.name}: the calibration stopped in "
+                                     f"{self.phase} after {self.runs} LAMMPS runs: "
+                                     f"{exc.key}: {exc.message}") from None
 
     def _jump_phase(self) -> tuple[Step, dict, dict]:
         """1. The physics jump, on the first packing of the splitting test (the scale is ten
@@ -318,9 +363,10 @@ class Calibration:
             # a run with no peak before the displacement limit still bounds the peak from
             # below: the jump can start from it
             if current.result["status"] not in ("ok", "no_peak"):
-                raise RuntimeError(f"the run at the initial values ended "
-                                   f"{current.result['status']}: "
-                                   f"{current.result.get('reason', '')}")
+                raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
+                                         f"{current.result['status']}: "
+                                         f"{current.result.get('reason', '')}")
+            self.phase = "the physics jump"
             current = self._jump(current)
         centre = dict(current.x)
         centre_steps = dict(steps)
@@ -335,8 +381,9 @@ class Calibration:
         try:
             fit = self._sweep(centre, centre_steps)
         except StudyError as exc:
-            raise RuntimeError(f"the sweep round the jump point cannot be fitted: {exc.message}"
-                               f" ({self.left_out} of its points were not quasi-static)") from None
+            raise CalibrationStopped(
+                f"{self.study.name}: the sweep round the jump point cannot be fitted: "
+                f"{exc.message} ({self.left_out} of its points were not quasi-static)") from None
         model = LinearModel(fit.intercepts, fit.coefficients)
         est = self._solve(model, centre, centre_steps, centre)
         verified = self._measure("estimate", est.x)

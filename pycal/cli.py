@@ -267,8 +267,8 @@ def _estimate_folder(fit, study) -> Path:
 
 
 def cmd_calibrate(args) -> int:
-    from .calibrate import Calibration, runs_text
-    from .report import write_report
+    from .calibrate import Calibration, CalibrationStopped, runs_text
+    from .report import write_report, write_stopped
     from .run import run_state
     from .store import Store, state_hash
 
@@ -276,7 +276,6 @@ def cmd_calibrate(args) -> int:
     store = Store()
     cal = Calibration(study, store, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.json)
-    summary = cal.run(args.iterations)
     key = state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
                       "steps": study.steps, "fixed": study.fixed,
                       "constraints": [c.text for c in study.constraints],
@@ -284,7 +283,18 @@ def cmd_calibrate(args) -> int:
                       "iterations": args.iterations,
                       **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
                          if study.tests else {})})
-    report = write_report(cal, summary, store.root / "calibrations" / f"{study.name}-{key[:10]}")
+    folder = store.root / "calibrations" / f"{study.name}-{key[:10]}"
+    try:
+        summary = cal.run(args.iterations)
+    except CalibrationStopped as exc:
+        # a valid study whose target this model cannot reach: exit 1, what was run kept
+        report = write_stopped(cal, str(exc), folder)
+        if args.json:
+            _print_json({"converged": False, "stopped": str(exc), "runs": cal.runs,
+                         "report": str(report)})
+        print(f"pycal: {exc} (report: {report})", file=sys.stderr)
+        return 1
+    report = write_report(cal, summary, folder)
     summary["report"] = str(report)
     if args.json:
         _print_json(summary)

@@ -454,6 +454,30 @@ def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:
     return _finish_report(cal, summary, folder, lines)
 
 
+def write_stopped(cal, reason: str, folder: Path) -> Path:
+    """The report of a calibration that stopped before its estimate: why, and every run it
+    made (each in the store), so a user sees where the target led."""
+    folder.mkdir(parents=True, exist_ok=True)
+    load_key, disp_key = cal.load_keys
+    lines = [f"# Calibration of {cal.study.name}: stopped", "", reason, "",
+             f"Target: {_fmt(cal.target.get(load_key))} kN at {_fmt(cal.target.get(disp_key))} mm.",
+             "", "| step | kind | " + " | ".join(PARAMETERS) +
+             " | peak load (kN) | displacement (mm) | status | valid | run |",
+             "|---:|---|" + "---:|" * len(PARAMETERS) + "---:|---:|---|---|---|"]
+    for n, s in enumerate(cal.history):
+        r = s.result
+        lines.append(f"| {n} | {s.kind} | " + " | ".join(_fmt(s.x.get(p)) for p in PARAMETERS)
+                     + f" | {_fmt(r.get(load_key))} | {_fmt(r.get(disp_key))} | "
+                     f"{r.get('status', '-')} | {_fraction(r)} | {r.get('run_dir', '-')} |")
+    (folder / "report.md").write_text("\n".join(lines) + "\n")
+    (folder / "history.json").write_text(json.dumps(
+        {"stopped": reason, "history": [{"kind": s.kind, "x": s.x, "errors": s.errors,
+                                         "run_dir": s.result.get("run_dir"),
+                                         "status": s.result.get("status")}
+                                        for s in cal.history]}, indent=2, default=str))
+    return folder / "report.md"
+
+
 def _fmt(v) -> str:
     return "-" if v is None else f"{v:.4g}"
 

@@ -4,6 +4,7 @@ the ensemble with its held-out check, the CLI's exit codes, and Dask."""
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -166,6 +167,43 @@ def test_cli_calibrate_exits_1_when_it_does_not_converge(tmp_path, store_root):
     assert max(_error_percent(out["verified"], target).values()) > 0.01
 
 
+def test_a_calibration_that_cannot_go_on_exits_1_with_one_line_and_keeps_its_runs(
+        tmp_path, store_root):
+    """A valid study whose specimen comes apart at its initial values (tau_c 0.01 MPa: the
+    jaws knock loose discs at the first touch, README "Hard cases"): not a wrong file, so exit
+    1, not 2, with one line naming where it stopped, and a report of the run it made, which
+    stays in the store."""
+    target = _single_truth(Store(store_root))
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="apart",
+                       initial={"tau_c": 0.01})
+    proc = pycal("calibrate", path)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "the run at the initial values ended collapsed" in lines[0]
+    report = Path(lines[0].rsplit("report: ", 1)[1].rstrip(")"))
+    history = json.loads((report.parent / "history.json").read_text())["history"]
+    assert [h["status"] for h in history] == ["collapsed"]
+    assert Path(history[0]["run_dir"], "result.json").exists()
+
+
+def test_constraints_no_positive_values_can_hold_are_the_files_fault(tmp_path, store_root):
+    """tau_c fixed at 300 and tau_c - sigma_c >= 400 need sigma_c <= -100: exit 2 before any
+    run, naming the key."""
+    raw = yaml.safe_load(_twin_study(tmp_path, {"peak_load_kN": 5.0,
+                                                "peak_displacement_mm": 0.1},
+                                     {"sigma_c": 20.0}).read_text())
+    raw.update(fixed={"tau_c": 300.0}, constraints=["tau_c - sigma_c >= 400"])
+    path = tmp_path / "twin" / "study.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    before = sorted(p.name for p in store_root.iterdir())
+    proc = pycal("calibrate", path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"pycal: {path}: constraints: tau_c - sigma_c >= 400 cannot hold together with the "
+        "fixed values at any positive microparameters"]
+    assert sorted(p.name for p in store_root.iterdir()) == before
+
+
 def test_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path):
     from dask import distributed
 
@@ -186,17 +224,14 @@ def test_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path):
 
 
 def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
-    """The jump's step for F ~ strength and d ~ strength / E_c, then the projection onto C35's
+    """A jump point (strengths x 0.25, E_c x 0.5), then the projection onto C35's
     `tau_c - sigma_c >= 100`: the nearest point in relative change with sigma_c weighted 100,
     worked out by hand with a Lagrange multiplier."""
-    from pycal.calibrate import JUMP_JACOBIAN, jump
+    from pycal.calibrate import jump_point
 
     study = load_study(C35)
     x = {"E_c": 10.0, "kn_ks": 1.0, "mu": 1.24, "sigma_c": 60.0, "tau_c": 180.0}
-    result = {"peak_load_kN": 100.0, "peak_displacement_mm": 1.0}
-    target = {"peak_load_kN": 25.0, "peak_displacement_mm": 0.5}
-    new = jump(study, x, result, target, JUMP_JACOBIAN)
-    # strengths x 0.25 (load 4x too high); E_c x 0.5 (d ~ s / e: 0.5 = 0.25 / e)
+    new = jump_point(study, x, math.log(0.25), math.log(0.5))
     sigma, tau = 15.0, 45.0
     deficit = 100.0 - (tau - sigma)
     # minimise (dtau / tau)^2 + 100 (dsigma / sigma)^2 with dtau - dsigma = deficit
