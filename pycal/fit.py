@@ -21,11 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from .ensemble import mean_se
-from .study import PARAMETERS, StudyError, unit_key
+from .study import PARAMETER_DEFAULTS, PARAMETERS, StudyError, unit_key
 
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
 RESPONSE_SE = {"peak_load_kN": "peak_load_se_kN", "peak_displacement_mm": "peak_displacement_se_mm"}
 RESULT_COLUMNS = [*PARAMETERS, *RESPONSES]
+# a table may leave out a microparameter with a default (beta: a PFC 3 or YADE sweep has none)
+REQUIRED_COLUMNS = [c for c in RESULT_COLUMNS if c not in PARAMETER_DEFAULTS]
 
 
 @dataclass(frozen=True)
@@ -70,9 +72,11 @@ def read_results_csv(path: Path) -> list[dict]:
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
         header = reader.fieldnames or []
-        missing = [c for c in RESULT_COLUMNS if c not in header]
+        missing = [c for c in REQUIRED_COLUMNS if c not in header]
         if missing:
-            raise StudyError(path, missing[0], f"missing column; need {','.join(RESULT_COLUMNS)}")
+            raise StudyError(path, missing[0],
+                             f"missing column; need {','.join(REQUIRED_COLUMNS)}")
+        defaults = {c: v for c, v in PARAMETER_DEFAULTS.items() if c not in header}
         extra = [c for c in ("seed", *RESPONSE_SE.values()) if c in header]
         rows = []
         for n, row in enumerate(reader, start=2):
@@ -81,8 +85,8 @@ def read_results_csv(path: Path) -> list[dict]:
                 row.get("quasi_static") != "False"
             if not ok and "seed" not in header:
                 continue
-            parsed = {"ok": ok}
-            for c in (*RESULT_COLUMNS, *extra):
+            parsed = {"ok": ok, **defaults}
+            for c in (*(c for c in RESULT_COLUMNS if c not in defaults), *extra):
                 if not ok and c in RESPONSES:
                     continue
                 try:

@@ -7,7 +7,9 @@ value of DESIGN.md's mapping:
 - shear: a bonded pair sheared (disc 2 on a circle round disc 1, no stretch, no rotation)
          breaks at F_sc = tau_c A;
 - bend:  a bonded pair bent (each disc turned about its centre, in opposite senses) breaks at
-         T_bc = sigma_c I / Rb (I = (2 Rb)^3 t / 12), slope k_b = E_c I / L;
+         T_bc = sigma_c I / (beta Rb) (I = (2 Rb)^3 t / 12), slope k_b = E_c I / L;
+- pull + bend: a bonded pair pulled apart while bent breaks where PFC's parallel-bond stress
+         F/A + beta M Rb / I reaches sigma_c (beta: the moment-contribution factor);
 - press: an unbonded pair pressed together has k_n = E_c t;
 - slide: an unbonded pair set at an overlap, then sheared at that overlap, has a tangential
          slope k_s = k_n / kn_ks until it slides at Ft = mu Fn;
@@ -137,27 +139,68 @@ def shear_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> li
             Check("shear: stiffness = k_s = k_r / kn_ks", float(slope), k_s, "N/m")]
 
 
+def _bend_probe(probe: np.ndarray):
+    """A bent pair's relative rotation (rad), torque on disc 1 (N m) and whether the bond is
+    intact, per sample: the rotation of each disc from its quaternion (w, k) = (cos(a/2),
+    sin(a/2)) about z; the bond resists disc 1's turn."""
+    turned = 2 * np.arctan2(probe[:, 7], probe[:, 6]) - 2 * np.arctan2(probe[:, 9], probe[:, 8])
+    return turned, -probe[:, 5], probe[:, 4] > 0
+
+
 def bend_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3) -> list[Check]:
-    """A bonded pair bent: each disc turned about its own centre in opposite senses."""
+    """A bonded pair bent: each disc turned about its own centre in opposite senses. It breaks
+    at T_bc = sigma_c I / (beta Rb)."""
     packing = _pair(r1, r2, 0.0, True)
     rb = min(r1, r2)
     inertia = (2 * rb) ** 3 * THICKNESS_M / 12
     length = r1 + r2
-    t_bc = micro.sigma_c * 1e6 * inertia / rb
+    t_bc = micro.sigma_c * 1e6 * inertia / (micro.beta * rb)
     k_b = micro.E_c * 1e9 * inertia / length
     dt = _dt(micro, packing)
     omega = 0.5 * (t_bc / k_b) / (2000 * dt)      # relative rotation 2 omega t: ~2000 steps
     probe = _run(folder, "bend", packing, micro, NUMERICS, timestep_s=dt,
                  period_s=2 * math.pi / omega, length_m=length, steps=3000)
-    # the rotation of each disc from its quaternion (w, k) = (cos(a/2), sin(a/2)) about z
-    turned = 2 * np.arctan2(probe[:, 7], probe[:, 6]) - 2 * np.arctan2(probe[:, 9], probe[:, 8])
-    torque = -probe[:, 5]                           # the bond resists disc 1's turn
-    intact = probe[:, 4] > 0
+    turned, torque, intact = _bend_probe(probe)
     sel = intact & (torque > 0.1 * t_bc) & (torque < 0.9 * t_bc)
     slope = np.polyfit(turned[sel], torque[sel], 1)[0]
     peak = float(torque[intact].max()) if probe[-1, 4] == 0 else math.nan   # it must break
-    return [Check("bend: peak bond torque = T_bc", peak, t_bc, "N m"),
+    return [Check(f"bend: peak bond torque = T_bc = sigma_c I / (beta Rb), beta {micro.beta:g}",
+                  peak, t_bc, "N m"),
             Check("bend: bending stiffness = k_b = E_c I / L", float(slope), k_b, "N m/rad")]
+
+
+def pull_bend_pair(folder: Path, micro: Microparameters, r1=1.0e-3, r2=1.5e-3,
+                   tension_share=0.5) -> list[Check]:
+    """A bonded pair pulled apart while bent (tau_c far above the tensile stresses, so the shear
+    share stays nil): it breaks where PFC's parallel-bond stress F/A + beta M Rb / I reaches
+    sigma_c. Both shares grow in proportion; `tension_share` is F/A's part of sigma_c at the
+    break. Measured: that stress at the last intact sample, from the probe's force and torque
+    on disc 1 (its relative rise per step, about 1/2000, bounds how far it can overshoot)."""
+    packing = _pair(r1, r2, 0.0, True)
+    rb = min(r1, r2)
+    area, inertia = 2 * rb * THICKNESS_M, (2 * rb) ** 3 * THICKNESS_M / 12
+    length = r1 + r2
+    sigma = micro.sigma_c * 1e6
+    k_r = micro.E_c * 1e9 * area / length
+    k_b = micro.E_c * 1e9 * inertia / length
+    dt = _dt(micro, packing)
+    steps_to_break = 2000
+    # the tension share alone: F = tension_share sigma A at the break step
+    speed = tension_share * sigma * area / k_r / (steps_to_break * dt)
+    # the bending share: beta M Rb / I = (1 - tension_share) sigma at the break step
+    moment = (1 - tension_share) * sigma * inertia / (micro.beta * rb)
+    omega = 0.5 * (moment / k_b) / (steps_to_break * dt)
+    probe = _run(folder, "pullbend", packing, micro, NUMERICS, timestep_s=dt, vx_m_s=speed,
+                 period_s=2 * math.pi / omega, length_m=length, steps=3000)
+    _, torque, intact = _bend_probe(probe)
+    force = probe[:, 2]                             # the bond pulls disc 1 toward +x
+    stress = force / area + micro.beta * np.abs(torque) * rb / inertia
+    last = int(np.flatnonzero(intact)[-1]) if probe[-1, 4] == 0 else None   # it must break
+    at_break = math.nan if last is None else float(stress[last])
+    shares = "" if last is None else (f" (tension {force[last] / area / sigma:.2f} of it, "
+                                      "bending the rest)")
+    return [Check(f"tension + bending: F/A + beta M Rb / I at the break = sigma_c, beta "
+                  f"{micro.beta:g}{shares}", at_break / 1e6, micro.sigma_c, "MPa")]
 
 
 def slide_pair(folder: Path, micro: Microparameters, r1=1.5e-3, r2=1.5e-3,
@@ -356,5 +399,5 @@ def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=3
 
 
 # every check, in the README table's order (benchmarks/mapping_checks.py prints them all)
-ALL_CHECKS = (pull_pair, shear_pair, bend_pair, press_pair, slide_pair, press_wall, press_strip,
-              lattice_strip)
+ALL_CHECKS = (pull_pair, shear_pair, bend_pair, pull_bend_pair, press_pair, slide_pair,
+              press_wall, press_strip, lattice_strip)

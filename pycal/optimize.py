@@ -18,7 +18,8 @@ from scipy.optimize import linprog, minimize
 
 from .study import PARAMETERS, Constraint, StudyError
 
-PHYSICAL_LOWER = {"E_c": 1e-3, "kn_ks": 1e-3, "mu": 0.0, "sigma_c": 1e-3, "tau_c": 1e-3}
+PHYSICAL_LOWER = {"E_c": 1e-3, "kn_ks": 1e-3, "mu": 0.0, "sigma_c": 1e-3, "tau_c": 1e-3,
+                  "beta": 1e-3}
 REACH_TOLERANCE = 1e-3      # relative residual above which the target counts as out of reach
 
 

@@ -16,8 +16,13 @@ from pathlib import Path
 
 import yaml
 
-PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c")
-PARAMETER_UNITS = {"E_c": "GPa", "kn_ks": "-", "mu": "-", "sigma_c": "MPa", "tau_c": "MPa"}
+PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
+PARAMETER_UNITS = {"E_c": "GPa", "kn_ks": "-", "mu": "-", "sigma_c": "MPa", "tau_c": "MPa",
+                   "beta": "-"}
+# microparameters a study may leave out, with the value that keeps the paper's model: beta is
+# the moment-contribution factor of PFC's parallel bond (PFC 5 and later; the paper's PFC2D 3.1
+# has none, which is beta = 1)
+PARAMETER_DEFAULTS = {"beta": 1.0}
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
 SCENES = ("brazilian", "compression")      # the lab tests pycal simulates (scene.py)
 DESIGNS = ("paper", "cheap")               # calibration.design: the sweep's state points
@@ -102,6 +107,7 @@ class Microparameters:
     mu: float
     sigma_c: float
     tau_c: float
+    beta: float = PARAMETER_DEFAULTS["beta"]   # bending share: sigma = F/A + beta M R / I
 
     def as_dict(self) -> dict:
         return {p: getattr(self, p) for p in PARAMETERS}
@@ -270,7 +276,7 @@ _SECTION_RULES = {
 }
 _PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
                     "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),
-                    "tau_c": dict(positive=True)}
+                    "tau_c": dict(positive=True), "beta": dict(positive=True)}
 _TOP_KEYS = {"name", "scene", "tests", "specimen", "loading", "numerics", "initial", "steps",
              "fixed", "constraints", "target", "calibration"}
 
@@ -353,7 +359,7 @@ def _parameters(file, section, raw, *, required, rules=None):
                              f"unknown microparameter; known: {', '.join(PARAMETERS)}")
     if required:
         for p in PARAMETERS:
-            if p not in raw:
+            if p not in raw and p not in PARAMETER_DEFAULTS:
                 raise StudyError(file, f"{section}.{p}", "missing required key")
     rules = rules or _PARAMETER_RULES
     return {k: _number(file, f"{section}.{k}", v, **rules[k]) for k, v in raw.items()}

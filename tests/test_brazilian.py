@@ -195,6 +195,40 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
     assert np.loadtxt(tmp_path / "deck" / "curve.txt")[:, 1].max() > 1.5 * ours[:, 1].max()
 
 
+def test_the_moment_factor_is_bit_identical_at_1_and_lmp_var_beta_reaches_every_bond(
+        small_result, store, tmp_path):
+    """At beta 1 the deck gives the same curve, bit for bit, as the same deck with the bending
+    limits written without beta (sigma_c I / Rb, the mapping before beta); and `lmp -var beta
+    0.3` gives the curve pycal's own run at beta 0.3 gives (to the printed digits)."""
+    import subprocess
+
+    from pycal.lammps_env import lmp_executable
+
+    deck = tmp_path / "deck"
+    assert pycal("render", SMALL, "-o", deck).returncode == 0
+
+    def lmp(*extra):
+        out = subprocess.run([lmp_executable(), "-in", "in.brazilian", *extra], cwd=deck,
+                             capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, out.stdout[-2000:]
+        return (deck / "curve.txt").read_bytes()
+
+    with_beta = lmp()
+    bonds = (deck / "bonds.lmp").read_text()
+    assert bonds.count("*v_beta))") == 2 * bonds.count("bond_coeff")
+    (deck / "bonds.lmp").write_text(bonds.replace("*v_beta))", "))"))
+    assert lmp() == with_beta
+    (deck / "bonds.lmp").write_text(bonds)
+    lmp("-var", "beta", "0.3")
+    curve = np.loadtxt(deck / "curve.txt")
+    ours = run_study(load_study(SMALL).with_microparameters(beta=0.3), store)
+    theirs = _curve(ours)
+    assert curve.shape == theirs.shape
+    assert np.allclose(curve, theirs, rtol=1e-6, atol=1e-9)
+    # and beta reached the bonds: the run at 0.3 is not the run at 1
+    assert ours["peak_load_kN"] != small_result["peak_load_kN"]
+
+
 def test_cundall_damping_is_defined_only_when_its_coefficient_is_not_zero(small_result,
                                                                          tmp_path):
     """At local_damping 0 the deck defines no damping/cundall fix (it would change no force and

@@ -21,7 +21,7 @@ from .conftest import pycal
 
 # The paper's printed numbers, kept inside the project (tests/data/paper.yaml cites the paper).
 PAPER = yaml.safe_load((Path(__file__).resolve().parent / "data" / "paper.yaml").read_text())
-X0 = PAPER["initial"]                                     # Table 2
+X0 = {**PAPER["initial"], "beta": 1.0}       # Table 2 (PFC2D 3.1: no moment factor, beta 1)
 A = PAPER["regression"]["F_max"]["coef"]                  # Table 3 / eq. 8
 B = PAPER["regression"]["d_max"]["coef"]                  # Table 3 / eq. 9
 A0 = PAPER["regression"]["F_max"]["intercept"]            # 3.41
@@ -32,13 +32,14 @@ TARGET = {"peak_load_kN": PAPER["derived_targets"]["F_max"],
 # active, eq. 9 needs kn_ks near 1.7 to reach 0.634 mm (the paper's own estimate breaks the
 # constraint), so kn_ks gets a step of 0.5 here.
 STEPS = {"E_c": 2.0, "kn_ks": 0.5, "mu": 0.1, "sigma_c": 20.0, "tau_c": 50.0}
+PAPER_FREE = list(STEPS)                    # the paper's five microparameters
 
 
 def paper_rows():
     rows = []
-    for x in design(X0, STEPS, list(PARAMETERS)):
-        rows.append({**x, "peak_load_kN": A0 + sum(A[p] * x[p] for p in PARAMETERS),
-                     "peak_displacement_mm": B0 + sum(B[p] * x[p] for p in PARAMETERS)})
+    for x in design(X0, STEPS, PAPER_FREE):
+        rows.append({**x, "peak_load_kN": A0 + sum(A[p] * x[p] for p in A),
+                     "peak_displacement_mm": B0 + sum(B[p] * x[p] for p in B)})
     return rows
 
 
@@ -64,15 +65,15 @@ def test_intercept_follows_the_papers_rule_when_a_slope_is_cut():
     for r in rows:
         if all(r[q] == X0[q] for q in PARAMETERS if q != "tau_c") and r["tau_c"] != X0["tau_c"]:
             r["peak_load_kN"] += noise[round((r["tau_c"] - X0["tau_c"]) / STEPS["tau_c"])]
-    fit = fit_table(rows, X0, list(PARAMETERS), 0.7)
+    fit = fit_table(rows, X0, PAPER_FREE, 0.7)
     assert fit.coefficients["peak_load_kN"]["tau_c"] == 0.0
     assert fit.intercepts["peak_load_kN"] == pytest.approx(A0 + A["tau_c"] * X0["tau_c"],
                                                            abs=1e-9)
 
 
 def test_fit_recovers_table_3_and_the_constants():
-    fit = fit_table(paper_rows(), X0, list(PARAMETERS), 0.7)
-    for p in PARAMETERS:
+    fit = fit_table(paper_rows(), X0, PAPER_FREE, 0.7)
+    for p in PAPER_FREE:
         # exact data: the least-squares slope is exact to round-off
         assert fit.coefficients["peak_load_kN"][p] == pytest.approx(A[p], abs=1e-9)
         assert fit.coefficients["peak_displacement_mm"][p] == pytest.approx(B[p], abs=1e-9)
@@ -88,7 +89,7 @@ def test_r2_rule_zeroes_a_noisy_slope():
     sel = [r for r in rows if all(r[q] == X0[q] for q in PARAMETERS if q != "tau_c")]
     for r, n in zip(sorted(sel, key=lambda r: r["tau_c"]), noise, strict=True):
         r["peak_load_kN"] += n
-    fit = fit_table(rows, X0, list(PARAMETERS), 0.7)
+    fit = fit_table(rows, X0, PAPER_FREE, 0.7)
     assert fit.r2["peak_load_kN"]["tau_c"] < 0.7
     assert fit.coefficients["peak_load_kN"]["tau_c"] == 0.0
 
@@ -234,7 +235,7 @@ def test_results_with_a_seed_column_fit_the_ensemble_means(tmp_path):
     loads = [r["peak_load_kN"] for r in rows if all(r[p] == X0[p] for p in PARAMETERS)]
     assert centre["peak_load_kN"] == pytest.approx(np.mean(loads), rel=1e-12)
     assert centre["peak_load_se_kN"] == pytest.approx(np.std(loads, ddof=1) / 2, rel=1e-12)
-    fit = fit_table(means, X0, list(PARAMETERS), 0.7)
+    fit = fit_table(means, X0, PAPER_FREE, 0.7)
     # the sigma_c slope is 0.105 kN/MPa with unit noise on 4 packings over +- 40 MPa: its
     # standard error is about 0.5 / sqrt(sum (x - xm)^2) = 0.5 / 63 = 0.008
     assert fit.slopes["peak_load_kN"]["sigma_c"] == pytest.approx(0.105, abs=3 * 0.008)

@@ -45,6 +45,23 @@ def test_bonded_pair_bent_breaks_at_t_bc_with_stiffness_k_b(tmp_path):
     assert checks["bending stiffness"].error <= STIFFNESS, checks["bending stiffness"]
 
 
+@pytest.mark.parametrize("beta", [1.0, 0.3, 0.1])
+def test_the_moment_factor_scales_the_bending_limit_and_sums_with_tension_as_pfc(tmp_path,
+                                                                               beta):
+    """beta, PFC's moment-contribution factor: pure bending breaks at M = sigma_c I / (beta
+    Rb), and tension plus bending (half of sigma_c each at the break) where F/A + beta M Rb / I
+    reaches sigma_c. Without beta in the bond coefficients the bent pair would break at beta
+    times the torque (70 % or 90 % off) and the combined stress would read 0.5 + 0.5 beta of
+    sigma_c; the last intact sample is within one of 2000 load steps of the limit."""
+    micro = Microparameters(E_c=9.0, kn_ks=1.0, mu=1.0, sigma_c=30.0, tau_c=45.0, beta=beta)
+    bend = _by_name(mapping.bend_pair(tmp_path / "bend", micro))
+    assert bend["peak bond torque"].error <= BREAK, bend["peak bond torque"]
+    assert bend["bending stiffness"].error <= STIFFNESS, bend["bending stiffness"]
+    both = _by_name(mapping.pull_bend_pair(tmp_path / "both", micro))
+    check = both["F/A + beta M Rb / I at the break"]
+    assert check.error <= BREAK, check
+
+
 @pytest.mark.parametrize(("kn_ks", "mu"), [(1.0, 1.0), (2.5, 0.5)])
 def test_unbonded_contact_sheared_has_k_s_then_slides_at_mu(tmp_path, kn_ks, mu):
     micro = Microparameters(E_c=9.0, kn_ks=kn_ks, mu=mu, sigma_c=30.0, tau_c=45.0)
