@@ -30,12 +30,17 @@ def displacement_of(study: Study) -> str:
     return study.target.displacement if study.target is not None else "specimen"
 
 
-def load_displacement(curve: np.ndarray, which: str) -> np.ndarray:
+def load_displacement(curve: np.ndarray, which: str,
+                      compliance_mm_per_kN: float = 0.0) -> np.ndarray:
     """The curve as rows (displacement mm, load kN) in the displacement `which` names: every
-    plot and comparison of a splitting curve reads it through here, so its peak lies on it."""
+    plot and comparison of a splitting curve reads it through here, so its peak lies on it.
+    The platens' travel a crosshead reads adds the machine's compliance C F at every sample."""
     if len(curve) == 0:
         return np.empty((0, 2))
-    return curve[:, [DISPLACEMENT_COLUMN[which], 1]]
+    out = curve[:, [DISPLACEMENT_COLUMN[which], 1]].copy()
+    if which == "platens":
+        out[:, 0] += compliance_mm_per_kN * out[:, 1]
+    return out
 
 
 def initial_slope_kN_per_mm(curve: np.ndarray) -> float | None:
@@ -82,7 +87,16 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
 def with_displacement(result: dict, study: Study) -> dict:
     """`peak_displacement_mm` and `initial_slope_kN_per_mm` are in the displacement the lab
     measured (`target.displacement`): the disc's own shortening (stored default) or the
-    platens' travel, strips included."""
+    platens' travel, strips included, with the machine's compliance C: the crosshead reads
+    C F more at the peak, and its initial stiffness is the run's in series with 1 / C."""
+    c = study.loading.machine_compliance_mm_per_kN
+    if c and result.get("platen_displacement_mm") is not None:
+        slope = result.get("platen_initial_slope_kN_per_mm")
+        result = {**result,
+                  "platen_displacement_mm": result["platen_displacement_mm"]
+                  + c * result["peak_load_kN"],
+                  "platen_initial_slope_kN_per_mm": None if not slope else
+                  1.0 / (1.0 / slope + c)}
     if displacement_of(study) == "platens":
         return {**result, "peak_displacement_mm": result.get("platen_displacement_mm"),
                 "initial_slope_kN_per_mm": result.get("platen_initial_slope_kN_per_mm")}

@@ -60,10 +60,9 @@ def cmd_run(args) -> int:
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
     if study.specimen.ensemble == 1 and result.get("run_dir"):
-        from .brazilian import displacement_of
-        from .report import plot_run_curve
-        which = displacement_of(study) if study.scene == "brazilian" else "platens"
-        result["curve_png"] = str(plot_run_curve(result["run_dir"], which))
+        from .report import plot_run_curve, reading
+        how = reading(study) if study.scene == "brazilian" else ("platens", 0.0)
+        result["curve_png"] = str(plot_run_curve(result["run_dir"], *how))
     if not args.json:
         if study.specimen.ensemble == 1:
             _print_result(study.name, result)

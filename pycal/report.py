@@ -29,19 +29,28 @@ def load_curve(run_dir: str | None) -> np.ndarray:
     return np.loadtxt(Path(run_dir) / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
 
 
-def splitting_curve(run_dir: str | None, which: str) -> np.ndarray:
-    """A splitting run's (displacement mm, load kN) rows in the displacement `which` names."""
-    return load_displacement(load_curve(run_dir), which)
+def splitting_curve(run_dir: str | None, which: str, compliance_mm_per_kN: float = 0.0
+                    ) -> np.ndarray:
+    """A splitting run's (displacement mm, load kN) rows in the displacement `which` names
+    (the platens' with the machine's compliance)."""
+    return load_displacement(load_curve(run_dir), which, compliance_mm_per_kN)
 
 
-def plot_run_curve(run_dir: str, which: str = "platens") -> Path:
+def reading(study) -> tuple[str, float]:
+    """How a splitting test's lab read its displacement: which one, and the machine's
+    compliance (mm per kN) a crosshead reading adds."""
+    return displacement_of(study), study.loading.machine_compliance_mm_per_kN
+
+
+def plot_run_curve(run_dir: str, which: str = "platens", compliance_mm_per_kN: float = 0.0
+                   ) -> Path:
     """curve.png beside a run's curve.csv: load and the two platen loads against the
     displacement `which` names (a splitting run's target displacement; platens otherwise)."""
     plt = _plt()
     c = load_curve(run_dir)
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     if len(c):
-        x = load_displacement(c, which)[:, 0]
+        x = load_displacement(c, which, compliance_mm_per_kN)[:, 0]
         ax.plot(x, c[:, 2], color="0.6", lw=0.8, label="top platen")
         ax.plot(x, c[:, 3], color="0.8", lw=0.8, label="bottom platen")
         ax.plot(x, c[:, 1], "k", lw=1.5, label="load (mean)")
@@ -85,12 +94,12 @@ def _plot_curves(cal, path: Path) -> None:
     """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
     t = cal.main[1].target
-    which = t.displacement
+    which, compliance = reading(cal.main[1])
     best = cal.best()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax in axes:
         for n, step in enumerate(cal.history):
-            c = splitting_curve(step.result.get("run_dir"), which)
+            c = splitting_curve(step.result.get("run_dir"), which, compliance)
             if not len(c):
                 continue
             colour, ls = {"initial": ("k", "-"), "jump": ("0.55", "--")}.get(
@@ -188,22 +197,24 @@ def plot_cracks(study, run_dir: str, path: Path, store_root: Path,
     return counts
 
 
-def band_members(result: dict, which: str) -> list[tuple[np.ndarray, tuple[float, float]]]:
+def band_members(result: dict, which: str, compliance_mm_per_kN: float = 0.0
+                 ) -> list[tuple[np.ndarray, tuple[float, float]]]:
     """Each member's curve at the estimate in the displacement `which` names, with its peak
     (displacement, load) as the ensemble reports it: the band plots these, so each peak lies
     on its own curve."""
     out = []
     for m in result.get("members", []):
-        c = splitting_curve(m.get("run_dir"), which)
+        c = splitting_curve(m.get("run_dir"), which, compliance_mm_per_kN)
         if len(c) and m.get("peak_load_kN") is not None:
             out.append((c, (m["peak_displacement_mm"], m["peak_load_kN"])))
     return out
 
 
-def _plot_band(result: dict, target: dict, which: str, path: Path) -> None:
+def _plot_band(result: dict, target: dict, study, path: Path) -> None:
     """Every member's curve at the estimate, their mean and its +- 1 sd band, the target."""
     plt = _plt()
-    members = band_members(result, which)
+    which, compliance = reading(study)
+    members = band_members(result, which, compliance)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     if members:
         grid = np.linspace(0, min(c[-1, 0] for c, _ in members), 200)   # while all still load
@@ -311,7 +322,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(main_result, target, displacement_of(cal.main[1]), folder / "band.png")
+        _plot_band(main_result, target, cal.main[1], folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
@@ -345,10 +356,10 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "## Curves and history", "", "![curves](curves.png)", "",
               "![history](history.png)", ""]
     if study.target.curve:
-        which = displacement_of(study)
-        cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], which),
+        how = reading(study)
+        cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
-        cmp_init = curve_comparison(splitting_curve(cal.history[0].result["run_dir"], which),
+        cmp_init = curve_comparison(splitting_curve(cal.history[0].result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
         summary["curve"] = {"initial": cmp_init, "estimate": cmp_best}
         lines += ["## Curve match (the Table 5 analogue)", "",

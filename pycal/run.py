@@ -55,10 +55,12 @@ def run_state(study: Study) -> dict:
     numerics = asdict(study.numerics)
     for key in ("wall_limit_s", "max_particles"):    # limits, not physics
         numerics.pop(key)
+    loading = asdict(study.loading)
+    loading.pop("machine_compliance_mm_per_kN")     # applied when a run is read, not run
     return {"scene": study.scene, "scene_constants": scene_of(study).constants,
             "specimen": specimen_hash(study.specimen),
             "density_kg_m3": study.specimen.density_kg_m3,
-            "microparameters": study.initial.as_dict(), "loading": asdict(study.loading),
+            "microparameters": study.initial.as_dict(), "loading": loading,
             "numerics": numerics,
             "templates": template_hash(names=scene_of(study).templates),
             "lammps": lammps_info(), "pycal": __version__, "postprocess": POSTPROCESS_VERSION}

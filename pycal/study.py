@@ -84,6 +84,9 @@ class Loading:
     strip: Strip | None = None        # packing strips; None: the bearing touches the disc
     platen_friction: float | None = None  # compression: the platens' friction coefficient
                                       # (0: lubricated ends); None: the contacts' mu
+    machine_compliance_mm_per_kN: float = 0.0  # the frame and seating between the crosshead
+                                      # and the bearings: the platens' displacement a crosshead
+                                      # reads is the bearings' travel plus C F (read-off only)
 
 
 @dataclass(frozen=True)
@@ -266,7 +269,8 @@ _SECTION_RULES = {
         "platen_speed_m_s": dict(positive=True), "transit_times": dict(positive=True),
         "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
         "max_displacement_mm": dict(positive=True), "strip": None,
-        "platen_friction": dict(nonnegative=True)}),
+        "platen_friction": dict(nonnegative=True),
+        "machine_compliance_mm_per_kN": dict(nonnegative=True)}),
     "numerics": (Numerics, {
         "timestep_factor": dict(positive=True), "local_damping": dict(lo=0, hi=1, open_hi=True),
         "bond_damping": dict(nonnegative=True, hi=1.0),
@@ -327,6 +331,9 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
                              "specimen is a rectangle")
     if loading.strip is not None:
         raise StudyError(file, "loading.strip", "the compression scene has no packing strips")
+    if loading.machine_compliance_mm_per_kN:
+        raise StudyError(file, "loading.machine_compliance_mm_per_kN", "the compression "
+                         "scene reads its strain on the specimen, not through a crosshead")
     if raw_loading.get("platens", "flat") != "flat":
         raise StudyError(file, "loading.platens", "a compression test is loaded by flat "
                          f"platens, got {raw_loading['platens']!r}")

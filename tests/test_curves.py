@@ -95,3 +95,27 @@ def test_the_initial_slope_is_in_the_target_displacement(strip_ensemble):
         sel = (load >= 0.1 * load[-1]) & (load <= 0.5 * load[-1])
         slope = np.polyfit(x[sel], load[sel], 1)[0]
         assert m["initial_slope_kN_per_mm"] == pytest.approx(slope, rel=1e-6)
+
+
+def test_the_machine_compliance_shifts_the_crosshead_curve_by_exactly_c_f(strip_ensemble, store):
+    """loading.machine_compliance_mm_per_kN C: the crosshead reads the bearings' travel plus
+    C F at every sample, and at the peak; the runs are the same runs (C is read off, not
+    run), and the disc's own displacement does not move."""
+    from pycal.run import run_key
+
+    which, study, result = strip_ensemble
+    c = 0.02           # mm per kN: a stiff frame's 0.5 mm at 25 kN
+    stiff = load_study(SMALL, [*STRIP, "target.displacement=platens",
+                               f"loading.machine_compliance_mm_per_kN={c}"])
+    assert run_key(stiff) == run_key(study)
+    framed = run_ensemble(stiff, store, progress=False)
+    for m, f in zip(result["members"], framed["members"], strict=True):
+        assert f["run_dir"] == m["run_dir"]
+        cols = _columns(m["run_dir"])
+        curve = splitting_curve(m["run_dir"], "platens", c)
+        assert np.allclose(curve[:, 0] - cols["displacement_mm"], c * cols["load_kN"],
+                           rtol=0, atol=1e-12)
+        peak = int(np.argmax(cols["load_kN"]))
+        assert f["peak_displacement_mm"] == pytest.approx(
+            cols["displacement_mm"][peak] + c * cols["load_kN"][peak], rel=1e-7)
+        assert f["specimen_displacement_mm"] == m["specimen_displacement_mm"]
