@@ -49,6 +49,12 @@ CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J
 # measured on decks/small-compression and the C35 rectangle, README "Compression"): it sets the
 # loading rate and the run's length
 STRAIN_LAW = 1.9
+# a moment factor beta below 1 lets the bonds bend further before they break: the strain at the
+# peak grows about as beta^-BETA_EXPONENT (small rectangle, sigma_c 10, tau_c 110, seeds 1-2:
+# x 2.0, 3.9, 5.4 at beta 0.5, 0.25, 0.1), at most to SHEAR_CAP tau_c / sigma_c, where shear
+# takes over (README "Moment factor"); never below the law at beta 1
+BETA_EXPONENT = 0.75
+SHEAR_CAP = 0.8
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_HEIGHT = 0.1      # past 10 % of the height a specimen is rubble
 # the load's drop ends a run only past a quarter of the expected peak's travel: before, the flat
@@ -80,10 +86,16 @@ class Rules:
 RULES = Rules()
 
 
+def beta_gain(m) -> float:
+    """How far a moment factor below 1 raises the expected peak (the deck's `beta_gain`):
+    beta^-BETA_EXPONENT, at most SHEAR_CAP tau_c / sigma_c, at least 1 (exactly 1 at beta 1)."""
+    return max(1.0, min(m.beta ** -BETA_EXPONENT, SHEAR_CAP * m.tau_c / m.sigma_c))
+
+
 def expected_peak_mm(study: Study) -> float:
     """The expected platen travel at the peak (the deck's `expected_mm`)."""
     m = study.initial
-    return STRAIN_LAW * m.sigma_c / (m.E_c * 1e3) * study.specimen.height_mm
+    return STRAIN_LAW * m.sigma_c * beta_gain(m) / (m.E_c * 1e3) * study.specimen.height_mm
 
 
 def outline_m(packing: Packing) -> tuple[float, float]:
@@ -137,6 +149,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "platen_mu": platen_mu(study), "density_kg_m3": study.specimen.density_kg_m3,
         "strain_law": STRAIN_LAW, "stop_after": STOP_AFTER_EXPECTED,
+        "beta_exponent": BETA_EXPONENT, "shear_cap": SHEAR_CAP,
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
     }

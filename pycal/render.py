@@ -35,6 +35,10 @@ PEAK_LAW = 2.1
 # packings: 0.42 under rigid jaws, 0.54 with ASTM strips; the small disc: 0.52): with packing
 # strips it sets their expected indentation, which the bearing travels on top of the disc's own
 LOAD_LAW = 0.5
+# a moment factor beta below 1 raises the splitting load and its displacement about as
+# beta^-BETA_EXPONENT (small disc, sigma_c 10, tau_c 110, seeds 1-2: x 1.24, 1.57, 1.76 at beta
+# 0.5, 0.25, 0.1; README "Moment factor"), so the loading rate follows it; 1 at beta 1
+BETA_EXPONENT = 0.25
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_DIAMETER = 0.2    # past 20 % of the diameter a disc is no longer tested
 STRIP_BINS = 8          # radius bins of the discs under a strip: one contact stiffness each
@@ -69,16 +73,23 @@ def bearing_curvature_radius_m(study: Study) -> float:
     return r * rj / (rj - r)
 
 
+def peak_strength_MPa(study: Study) -> float:
+    """The strength that sets the expected peak: sigma_c, times beta^-BETA_EXPONENT (the
+    deck's `peak_strength`)."""
+    m = study.initial
+    return m.sigma_c * m.beta ** -BETA_EXPONENT
+
+
 def expected_load_kN(study: Study) -> float:
-    m, spec = study.initial, study.specimen
-    return LOAD_LAW * m.sigma_c * spec.diameter_mm * spec.thickness_mm * 1e-3
+    spec = study.specimen
+    return LOAD_LAW * peak_strength_MPa(study) * spec.diameter_mm * spec.thickness_mm * 1e-3
 
 
 def expected_peak_mm(study: Study) -> float:
     """The expected bearing travel at the peak: the disc's own, plus both strips' indentation
     under the expected load (the deck's `expected_mm`)."""
     m, d_mm = study.initial, study.specimen.diameter_mm
-    disc = PEAK_LAW * d_mm * m.sigma_c / (m.E_c * 1e3)
+    disc = PEAK_LAW * d_mm * peak_strength_MPa(study) / (m.E_c * 1e3)
     if study.loading.strip is None:
         return disc
     return disc + 2.0 * strip_indentation_mm(expected_load_kN(study), study)
@@ -215,6 +226,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "box_y_lo_m": -1.6 * disc_r, "box_y_hi_m": 1.6 * disc_r,
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "density_kg_m3": study.specimen.density_kg_m3, "peak_law": PEAK_LAW,
+        "beta_exponent": BETA_EXPONENT,
         "load_law": LOAD_LAW, "porosity": study.specimen.porosity,
         "bearing_radius_m": bearing_curvature_radius_m(study),
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,

@@ -39,7 +39,7 @@ BRAZILIAN = Scene(
                 "platen_displacement_mm", "specimen_displacement_mm", "lateral_expansion_mm",
                 "initial_slope_kN_per_mm"),
     constants={k: getattr(render, k) for k in (
-        "PEAK_LAW", "LOAD_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED",
+        "PEAK_LAW", "LOAD_LAW", "BETA_EXPONENT", "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_DIAMETER", "STRIP_BINS", "END_DEPTH_OVER_RMAX",
         "END_HALF_WIDTH_RATIO", "SNAPSHOTS_PER_OUTPUT")},
     templates=(brazilian.TEMPLATE, "strip.lmp.j2", *SHARED_TEMPLATES))
@@ -50,7 +50,8 @@ COMPRESSION = Scene(
     quantities=("peak_load_kN", "peak_displacement_mm", "peak_stress_MPa",
                 "axial_strain_at_peak", "youngs_modulus_GPa", "poisson_ratio"),
     constants={k: getattr(compression, k) for k in (
-        "STRAIN_LAW", "STOP_AFTER_EXPECTED", "MAX_DISPLACEMENT_OVER_EXPECTED",
+        "STRAIN_LAW", "BETA_EXPONENT", "SHEAR_CAP", "STOP_AFTER_EXPECTED",
+        "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_HEIGHT",
         "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
