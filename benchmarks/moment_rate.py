@@ -1,9 +1,13 @@
-"""The loading rate against the moment factor: peak displacement over the expected one (the
-loading-rate law's), steps and wall per run at beta 1, 0.5, 0.25, 0.1 (sigma_c 10, tau_c 110,
-E_c 3), small disc and small rectangle, seeds 1-2 (README "Moment factor").
+"""The loading rate against the moment factor: the peak's displacement over the one the
+loading-rate law expects, steps and wall per run, at beta 1, 0.5, 0.25, 0.1 (sigma_c 10,
+tau_c 110, E_c 3), on the small disc and the small rectangle, seeds 1-2 (README "Moment
+factor"). A law that ignores beta lets the steps grow with the peak's displacement.
 
     PYCAL_RUNS=/tmp/rate .venv/bin/python benchmarks/moment_rate.py [WORKERS]
 """
+
+from __future__ import annotations
+
 import sys
 
 from pycal import compression, render
@@ -11,18 +15,29 @@ from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
 
-store = Store()
-rows = []
-studies = []
-for deck in ("decks/small/study.yaml", "decks/small-compression/study.yaml"):
-    for beta in (1.0, 0.5, 0.25, 0.1):
-        for seed in (1, 2):
-            st = load_study(deck, [f"specimen.seed={seed}"]).with_microparameters(sigma_c=10.0, tau_c=110.0, E_c=3.0, beta=beta)
-            studies.append((deck, beta, seed, st))
-res = run_studies([s[3] for s in studies], store, workers=int(sys.argv[1]) if len(sys.argv) > 1 else 1, progress=False)
-for (deck, beta, seed, st), r in zip(studies, res):
-    exp = render.expected_peak_mm(st) if st.scene == "brazilian" else compression.expected_peak_mm(st)
-    peak = r.get("platen_displacement_mm") if st.scene == "brazilian" else r.get("peak_displacement_mm")
-    print(deck.split("/")[1], beta, seed, r["status"], round(r["peak_load_kN"] or 0, 3), "strength", round(r.get("splitting_strength_MPa") or r.get("peak_stress_MPa") or 0, 3), "peak mm", round(peak or 0, 4), "expected", round(exp, 4), "ratio", round((peak or 0) / exp, 2), "steps", r.get("steps"), "wall", r.get("wall_s"))
-for (deck, beta, seed, st), r in zip(studies, res):
-    print(deck.split("/")[1], beta, seed, "qs", r.get("quasi_static"), r.get("imbalance_at_peak"), r.get("kinetic_to_work_at_peak"), "valid", r.get("valid"), (r.get("invalid_reason") or "")[:80])
+DECKS = ("decks/small/study.yaml", "decks/small-compression/study.yaml")
+POINT = {"sigma_c": 10.0, "tau_c": 110.0, "E_c": 3.0}
+
+
+def main(workers: int = 1) -> None:
+    cases = [(deck, beta, seed, load_study(deck, [f"specimen.seed={seed}"])
+              .with_microparameters(**POINT, beta=beta))
+             for deck in DECKS for beta in (1.0, 0.5, 0.25, 0.1) for seed in (1, 2)]
+    results = run_studies([c[3] for c in cases], Store(), workers=workers, progress=False)
+    print("| specimen | beta | seed | strength (MPa) | peak travel / expected | steps | wall (s) "
+          "| quasi-static | valid |")
+    print("|---|---:|---:|---:|---:|---:|---:|---|---|")
+    for (_, beta, seed, study), r in zip(cases, results, strict=True):
+        if study.scene == "brazilian":
+            expected, travel = render.expected_peak_mm(study), r.get("platen_displacement_mm")
+            strength = r.get("splitting_strength_MPa")
+        else:
+            expected, travel = compression.expected_peak_mm(study), r.get("peak_displacement_mm")
+            strength = r.get("peak_stress_MPa")
+        print(f"| {study.name} | {beta:g} | {seed} | {strength or 0:.3g} | "
+              f"{(travel or 0) / expected:.2f} | {r.get('steps')} | {r.get('wall_s') or 0:.1f} | "
+              f"{r.get('quasi_static')} | {r.get('valid')} |")
+
+
+if __name__ == "__main__":
+    main(*map(int, sys.argv[1:]))
