@@ -71,6 +71,9 @@ def test_jaws_touch_the_disc_without_preload(small_result):
         _, _, _, diameter, _, x, y, _ = map(float, line.split())
         atoms.append((x, y, diameter / 2))
     x, y, r = np.array(atoms).T
+    # the coordination a run reports is the data file's: two ends per bond line over its atoms
+    bonds = len(data.split("Bonds")[1].strip().splitlines())
+    assert small_result["bonds_per_disc"] == pytest.approx(2 * bonds / len(atoms), rel=1e-12)
     rj = value["jaw_radius"]
     assert rj == 1.5 * 0.015                                 # ISRM: 1.5 times the disc radius
     for yc in (value["yc_top"], value["yc_bot"]):
