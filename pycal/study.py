@@ -172,6 +172,9 @@ class Calibration:
     max_packings: int = 48            # ... or this many packings are in (each of the two)
     design: str = "paper"             # the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap
                                       # (X0, +-D; a slope counts when |slope| >= 2 se)
+    local_slopes: bool = False        # the intervals and what pins what from a last sweep round
+                                      # the estimate itself (half the steps), not round the start:
+                                      # a curved response (Poisson's ratio in kn_ks) biases less
 
 
 @dataclass(frozen=True)
@@ -589,9 +592,9 @@ def _calibration(file, raw) -> Calibration:
             out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=2, hi=256)
         elif key == "precision_percent":
             out[key] = _number(file, f"calibration.{key}", value, nonnegative=True, hi=100)
-        elif key == "require_valid":
+        elif key in ("require_valid", "local_slopes"):
             if not isinstance(value, bool):
-                raise StudyError(file, "calibration.require_valid",
+                raise StudyError(file, f"calibration.{key}",
                                  f"must be true or false, got {value!r}")
             out[key] = value
         elif key == "r2_threshold":

@@ -271,3 +271,27 @@ def test_cli_calibrate_with_require_valid_exits_1_on_an_invalid_estimate(tmp_pat
     assert proc.returncode == (0 if verified["valid"] else 1), proc.stderr
     if not verified["valid"]:
         assert "require_valid" in proc.stderr
+
+
+def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
+    """calibration.local_slopes: after the estimate, one more sweep round the estimate itself
+    (half the steps), and the intervals stand on it: the last fit is centred on the verified
+    point, its steps are half the sweep's, and the intervals are centred on the estimate."""
+    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    raw["calibration"] = {**raw.get("calibration", {}), "local_slopes": True, "iterations": 0}
+    path = tmp_path / "local" / "study.yaml"
+    path.parent.mkdir()
+    path.write_text(yaml.safe_dump(raw))
+    cal = Calibration(load_study(path), store, workers=2, progress=False)
+    summary = cal.run()
+    first_centre, first_steps = cal.fits[0][0], cal.fits[0][1]
+    last_centre, last_steps = cal.fits[-1][0], cal.fits[-1][1]
+    assert len(cal.fits) == 2
+    assert last_centre == summary["estimate"]
+    for p in ("E_c", "sigma_c"):
+        # the jump rescales E_c and sigma_c steps with their centre: half of those
+        assert last_steps[p] == pytest.approx(first_steps[p] / 2, rel=1e-12)
+        interval = summary["interval"][p]
+        if interval is not None:
+            assert sum(interval) / 2 == pytest.approx(summary["estimate"][p], rel=1e-9)
+    assert first_centre != last_centre
