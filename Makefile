@@ -1,6 +1,7 @@
 # Two entry points on a fresh machine (Python + pip only):
 #   make demo   installs pycal in .venv and calibrates the shipped C35 study
-#   make test   installs pycal with its test extras in .venv and runs the test suite
+#   make test   installs pycal with its test extras in .venv, runs the test suite and builds the docs
+#   make docs   builds the documentation site into site/ (warnings are errors)
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
@@ -19,6 +20,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check pycal tests benchmarks
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 	$(BIN)/pytest -q
 
-.PHONY: install demo test
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
+.PHONY: install demo test docs

@@ -2,7 +2,8 @@
 decks/c35-compression, 50 x 100 mm), ensembles of 4 packings at the demo's estimate (E_c 2.509,
 kn_ks 1, mu 1.24, sigma_c 10.22), beta 1 / 0.5 / 0.25 / 0.1 against tau_c / sigma_c 2 / 5 / 11:
 the UCS over the splitting strength (ensemble means), the compression modulus and Poisson's
-ratio, the CoV of both strengths and the valid fractions of both tests (README "Moment factor").
+ratio, the CoV of both strengths and the valid fractions of both tests (docs/model.md, "The
+moment factor").
 
     PYCAL_RUNS=/tmp/map .venv/bin/python benchmarks/moment_map.py [--workers 2] [--packings 4]
 """

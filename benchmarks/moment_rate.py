@@ -1,6 +1,6 @@
 """The loading rate against the moment factor: the peak's displacement over the one the
 loading-rate law expects, steps and wall per run, at beta 1, 0.5, 0.25, 0.1 (sigma_c 10,
-tau_c 110, E_c 3), on the small disc and the small rectangle, seeds 1-2 (README "Moment
+tau_c 110, E_c 3), on the small disc and the small rectangle, seeds 1-2 (docs/index.md "Moment
 factor"). A law that ignores beta lets the steps grow with the peak's displacement.
 
     PYCAL_RUNS=/tmp/rate .venv/bin/python benchmarks/moment_rate.py [WORKERS]

@@ -46,13 +46,13 @@ TEMPLATE = "in.compression.j2"
 CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
                  "axial_strain", "lateral_strain")
 # the axial strain at the peak is about STRAIN_LAW * sigma_c / E_c (sigma_c in MPa, E_c in MPa;
-# measured on decks/small-compression and the C35 rectangle, README "Compression"): it sets the
-# loading rate and the run's length
+# measured on decks/small-compression and the C35 rectangle, docs/model.md "Compression"): it
+# sets the loading rate and the run's length
 STRAIN_LAW = 1.9
 # a moment factor beta below 1 lets the bonds bend further before they break: the strain at the
 # peak grows about as beta^-BETA_EXPONENT (small rectangle, sigma_c 10, tau_c 110, seeds 1-2:
 # x 2.0, 3.9, 5.4 at beta 0.5, 0.25, 0.1), at most to SHEAR_CAP tau_c / sigma_c, where shear
-# takes over (README "Moment factor"); never below the law at beta 1
+# takes over (docs/model.md "The moment factor"); never below the law at beta 1
 BETA_EXPONENT = 0.75
 SHEAR_CAP = 0.8
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0

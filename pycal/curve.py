@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 # A run is quasi-static when the platens carry the same load and little of the work done
-# is kinetic: thresholds at the peak, see README "Numerics".
+# is kinetic: thresholds at the peak, see docs/measurements.md "Numerics".
 IMBALANCE_LIMIT = 0.05
 KINETIC_RATIO_LIMIT = 0.01
 COLUMNS = 7                   # every scene writes seven columns (its CURVE_COLUMNS)

@@ -398,6 +398,6 @@ def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=3
                   figures["poisson_ratio"], nu, "-")]
 
 
-# every check, in the README table's order (benchmarks/mapping_checks.py prints them all)
+# every check, in the order of docs/model.md's table (benchmarks/mapping_checks.py prints them all)
 ALL_CHECKS = (pull_pair, shear_pair, bend_pair, pull_bend_pair, press_pair, slide_pair,
               press_wall, press_strip, lattice_strip)

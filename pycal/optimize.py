@@ -216,8 +216,8 @@ def _pinned(jac: np.ndarray, w: np.ndarray, s: np.ndarray, free: list[str]):
     return u, sv, vt, pinned, identified, combinations
 
 
-# what would pin a parameter that no measured quantity pins (README "Joint calibration": the
-# compression scene's measured responses)
+# what would pin a parameter that no measured quantity pins (docs/tutorial.md "Joint
+# calibration": the compression scene's measured responses)
 NEEDS = {
     "E_c": "a modulus (a compression test's youngs_modulus_GPa) or a displacement target would",
     "kn_ks": "Poisson's ratio of a compression test (poisson_ratio) would: kn_ks sets it",

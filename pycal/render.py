@@ -29,7 +29,8 @@ BONDS_NAME = "bonds.lmp"        # bond_coeff lines, included by the deck
 SAFE_TEXT = re.compile(r"^[A-Za-z0-9_.-]*$")
 SNAPSHOTS_PER_OUTPUT = 10     # bond-state snapshots (crack classification) every 10 samples
 # the displacement at the splitting load is about PEAK_LAW * D * sigma_c / E_c (measured on C35
-# and the small disc, README "Loading rate"): it sets the loading rate and the run's length
+# and the small disc, docs/measurements.md "Loading rate"): it sets the loading rate and the
+# run's length
 PEAK_LAW = 2.1
 # ... and the splitting load about LOAD_LAW * sigma_c * D * t (C35 at the demo's estimate, 16
 # packings: 0.42 under rigid jaws, 0.54 with ASTM strips; the small disc: 0.52): with packing
@@ -37,7 +38,7 @@ PEAK_LAW = 2.1
 LOAD_LAW = 0.5
 # a moment factor beta below 1 raises the splitting load and its displacement about as
 # beta^-BETA_EXPONENT (small disc, sigma_c 10, tau_c 110, seeds 1-2: x 1.24, 1.57, 1.76 at beta
-# 0.5, 0.25, 0.1; README "Moment factor"), so the loading rate follows it; 1 at beta 1
+# 0.5, 0.25, 0.1; docs/model.md "The moment factor"), so the loading rate follows it; 1 at beta 1
 BETA_EXPONENT = 0.25
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_DIAMETER = 0.2    # past 20 % of the diameter a disc is no longer tested

@@ -40,7 +40,8 @@ from .study import Study, StudyError
 from .validity import EARLY_SAMPLES
 
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
-STABLE_TIMESTEP_FACTOR = 0.7    # measured limit (README "Numerics"): above it runs blow up
+# measured limit (docs/measurements.md "Numerics"): above it runs blow up
+STABLE_TIMESTEP_FACTOR = 0.7
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
 POSTPROCESS_VERSION = 9

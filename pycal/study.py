@@ -76,9 +76,10 @@ class Loading:
     platen_speed_m_s: float | None = None   # closing speed of the jaw gap (each jaw half of
                                       # it); None: from the scene, see transit_times
     transit_times: float = 40.0       # time to the expected peak, in wave transit times across
-                                      # the disc: the quasi-static margin (README "Loading rate")
+                                      # the disc: the quasi-static margin (docs/measurements.md
+                                      # "Loading rate")
     drop_fraction: float = 0.3        # stop once the load fell this far below its maximum: the
-                                      # split (README "What the peak means": measured)
+                                      # split (docs/model.md "What the peak means": measured)
     max_displacement_mm: float | None = None  # ... or at this jaw displacement; None: ten
                                       # times the expected peak displacement
     strip: Strip | None = None        # packing strips; None: the bearing touches the disc
@@ -312,7 +313,8 @@ def _section(file, name, raw):
 
 
 # the compression scene's loading rate: 160 transit times of the specimen's height (at 40 the
-# platens' loads differed by 23 % at the peak on a 40 x 80 mm rectangle, README "Compression")
+# platens' loads differed by 23 % at the peak on a 40 x 80 mm rectangle, docs/model.md
+# "Compression")
 COMPRESSION_TRANSIT_TIMES = 160.0
 
 

@@ -16,7 +16,7 @@ the standards assume, so pycal locates it in every run instead of assuming it:
    early local crush, which the disc outlived by 2-6 times the load, for the failure.)
 2. Near the centre: the initiation point lies within CENTRE_BAND_RATIO of the radius from the
    centre along the loaded diameter (|y| <= R / 2, the part where the tensile stress across the
-   diameter is near-uniform). Measured on 12 C35 packings (README "Validity"): with flat
+   diameter is near-uniform). Measured on 12 C35 packings (docs/model.md "Validity"): with flat
    platens every first failure was at a platen; with jaws most started inside R / 2.
 3. Along the diameter: by the end of the run, broken bonds in the band |x| < R / 4 around the
    loaded diameter fill at least SPLIT_COVERAGE of ten equal slices of its height (a through

@@ -170,7 +170,7 @@ def test_cli_calibrate_exits_1_when_it_does_not_converge(tmp_path, store_root):
 def test_a_calibration_that_cannot_go_on_exits_1_with_one_line_and_keeps_its_runs(
         tmp_path, store_root):
     """A valid study whose specimen comes apart at its initial values (tau_c 0.01 MPa: the
-    jaws knock loose discs at the first touch, README "Hard cases"): not a wrong file, so exit
+    jaws knock loose discs at the first touch: run.py's collapsed status): not a wrong file, so exit
     1, not 2, with one line naming where it stopped, and a report of the run it made, which
     stays in the store."""
     target = _single_truth(Store(store_root))

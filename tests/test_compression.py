@@ -219,7 +219,7 @@ def test_a_drop_before_a_quarter_of_the_expected_travel_does_not_end_the_run(stu
 
 
 def test_a_compression_study_loads_at_160_transit_times_unless_it_says(tmp_path):
-    """The scene's own loading rate (README "Compression"), and a study's own value wins."""
+    """The scene's own loading rate (docs/model.md "Compression"), and a study's own value wins."""
     text = SMALL_COMPRESSION.read_text()
     assert load_study(SMALL_COMPRESSION).loading.transit_times == 160.0
     path = tmp_path / "study.yaml"

@@ -169,7 +169,7 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
     # measured: kn_ks 1.293 against the truth 1.5, its interval [1.145, 1.442] short of it:
     # Poisson's ratio is concave in kn_ks and the model is linear round kn_ks 1.25, so the
-    # slope it uses is steeper than the truth's (README "Joint calibration")
+    # slope it uses is steeper than the truth's (docs/tutorial.md "Joint calibration")
     assert abs(s["estimate"]["kn_ks"] - SMALL_TRUTH["kn_ks"]) < 0.25, s["estimate"]
     # Poisson's ratio is what pins kn_ks
     kn = max(s["pinning"]["directions"], key=lambda d: abs(_weight(d["combination"], "kn_ks")))

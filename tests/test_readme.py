@@ -1,9 +1,9 @@
-"""The README's quick examples, run: every console block marked `<!-- readme-test -->` is
-executed command by command (a `$ ` line) from the checkout, and what it prints must be what the
-README shows, digit for digit (a number on a rounding boundary may differ by one unit of its last
-digit, see `_same_line`). Only wall times (`12.3 s`) and absolute paths are masked: they
-differ from machine to machine and from checkout to checkout. The long C35 figures stay with
-`benchmarks/readme_figures.py`."""
+"""The README's and the docs' examples, run: every console block marked `<!-- readme-test -->`
+in README.md or docs/*.md is executed command by command (a `$ ` line) from the checkout, and
+what it prints must be what the page shows, digit for digit (a number on a rounding boundary
+may differ by one unit of its last digit, see `_same_line`). Only wall times (`12.3 s`) and
+absolute paths are masked: they differ from machine to machine and from checkout to checkout.
+The long C35 figures stay with `benchmarks/readme_figures.py`."""
 
 from __future__ import annotations
 
@@ -22,9 +22,19 @@ TIME = re.compile(r"\b\d+(\.\d+)? s\b")          # a wall time: "4.7 s", "61 s"
 PATH = re.compile(r"(/[^\s:,)]+)+")               # an absolute path
 
 
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
 def _blocks() -> list[tuple[str, list[tuple[str, list[str]]]]]:
-    """(name, [(command, expected lines)]) for every marked console block of the README."""
-    text = (ROOT / "README.md").read_text()
+    """(name, [(command, expected lines)]) for every marked console block of the pages."""
+    out = []
+    for page in PAGES:
+        out += [(f"{page.name}: {name}", steps) for name, steps in _page_blocks(page)]
+    return out
+
+
+def _page_blocks(page) -> list[tuple[str, list[tuple[str, list[str]]]]]:
+    text = page.read_text()
     out = []
     for m in re.finditer(re.escape(MARK) + r"\s*```console\n(.*?)```", text, re.S):
         steps: list[tuple[str, list[str]]] = []
@@ -63,6 +73,12 @@ def _same_line(printed: str, shown: str) -> bool:
 
 
 BLOCKS = _blocks()
+
+
+def test_the_readme_is_a_front_page():
+    # at most 250 lines: what pycal is, the set-up, the quick study, the demo, the limits and
+    # where to read next; the rest lives in docs/
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 250
 
 
 def test_the_readme_has_marked_examples():

@@ -1,7 +1,7 @@
 # A C35-sized uniaxial compression test: the C35 disc's particles (radii 1.0-2.0 mm, 50 mm
 # thick) in a 50 x 100 mm rectangle (height twice the width, the usual slenderness of a
 # compression specimen; about 580 discs) between flat rigid platens whose friction is the
-# contacts' mu. Initial values: the C35 demo's estimate (README "Worked example").
+# contacts' mu. Initial values: the C35 demo's estimate (docs/tutorial.md "Worked example").
 name: c35-compression
 scene: compression
 specimen:

@@ -1,6 +1,6 @@
 # The paper's C35 disc (Li, Wang & Wang 2018): 100 mm diameter, 50 mm thick, radii uniform in
 # 1.0-2.0 mm, loaded by the paper's rigid flat platens (not a valid Brazilian test: the
-# disc fails first under a platen, see README "Validity"). Initial values are the paper's Table 2;
+# disc fails first under a platen, see docs/model.md "Validity"). Initial values are the paper's Table 2;
 # the target is eqs. 8-9 at Table 4 with mu = 1.24 (the paper does not print its observed
 # values; tests/data/paper.yaml holds its printed numbers).
 name: c35-flat

@@ -1,4 +1,4 @@
-# The paper's C35 with two tests of the same mix, calibrated jointly (README "Joint
+# The paper's C35 with two tests of the same mix, calibrated jointly (docs/index.md "Joint
 # calibration"): the Brazilian splitting test of decks/c35 (ASTM strips, ISRM jaws; the paper's
 # target) and a uniaxial compression test of decks/c35-compression (50 x 100 mm between flat
 # platens). The compression targets are GB 50010-2010's values for C35: the characteristic

@@ -1,6 +1,6 @@
 # The paper's C35 disc (Li, Wang & Wang 2018): 100 mm diameter, 50 mm thick, radii uniform in
 # 1.0-2.0 mm, loaded by ISRM curved jaws (radius 1.5 R) through packing strips (ASTM C496's
-# 3.2 mm x 25 mm, plywood of 0.27 GPa; README "Packing strips": how they were chosen). Initial
+# 3.2 mm x 25 mm, plywood of 0.27 GPa; docs/model.md "Packing strips": how they were chosen). Initial
 # values are the paper's Table 2; the target is eqs. 8-9 at Table 4 with mu = 1.24 (the paper
 # does not print its observed values; tests/data/paper.yaml holds its printed numbers), its
 # displacement the disc's own (target.displacement: specimen).
@@ -44,7 +44,7 @@ target:
   peak_displacement_mm: 0.634
   displacement: specimen
 calibration:
-  # chosen by benchmarks/precision.py (README "Precision per minute"): the cheap sweep on 4
+  # chosen by benchmarks/precision.py (docs/calibration.md "Precision per minute"): the cheap sweep on 4
   # packings, then the estimate verified and held out in batches of 4 until the 95 % half-width
   # of each mean load is within 5 % (at most 48 packings each; hold-out seeds from 49)
   design: cheap
