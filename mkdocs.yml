@@ -12,6 +12,7 @@ nav:
   - Tutorial: tutorial.md
   - How-to: howto.md
   - Reference: reference.md
+  - Study-file reference: study-file.md
   - The model: model.md
   - The calibration: calibration.md
   - Measurements: measurements.md

@@ -355,6 +355,13 @@ def _count(fraction, n: int) -> str:
     return "-" if fraction is None else f"{valid_count(fraction, n)} of {n}"
 
 
+def cmd_schema(args) -> int:
+    from .schema import reference_markdown, schema_text
+
+    print(reference_markdown() if args.markdown else schema_text(), end="")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import bench
     from .store import Store
@@ -449,6 +456,10 @@ def build_parser() -> argparse.ArgumentParser:
                                  "from stdin, and `pycal fit --json`'s line is taken as it is")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_optimize)
+    p = sub.add_parser("schema", help="the study file's JSON Schema (or its reference page)")
+    p.add_argument("--markdown", action="store_true",
+                   help="the reference page (docs/study-file.md) instead of the JSON Schema")
+    p.set_defaults(func=cmd_schema)
     return parser
 
 

@@ -17,8 +17,6 @@ from pathlib import Path
 import yaml
 
 PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
-PARAMETER_UNITS = {"E_c": "GPa", "kn_ks": "-", "mu": "-", "sigma_c": "MPa", "tau_c": "MPa",
-                   "beta": "-"}
 # microparameters a study may leave out, with the value that keeps the paper's model: beta is
 # the moment-contribution factor of PFC's parallel bond (PFC 5 and later; the paper's PFC2D 3.1
 # has none, which is beta = 1)
@@ -38,20 +36,43 @@ class StudyError(ValueError):
 
 
 # ---- typed, frozen study -------------------------------------------------------------------
+# Every section's keys are declared once, here: type, default, unit, one line of text and the
+# validator's rules (`_number`'s keywords). The validation, `pycal schema` (JSON Schema) and the
+# reference page (docs/study-file.md) are all read off these declarations.
+
+def key(default, doc: str, unit: str = "", **rules):
+    """A study-file key: its default (`REQUIRED` for none), its unit, a one-line description
+    and the rules `_number` checks it by."""
+    meta = {"doc": doc, "unit": unit, "rules": rules}
+    if default is REQUIRED:
+        return field(metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+REQUIRED = object()
+
 
 @dataclass(frozen=True)
 class Specimen:
-    diameter_mm: float = 100.0
-    thickness_mm: float = 50.0
-    radius_min_mm: float = 1.0
-    radius_max_mm: float = 2.0
-    porosity: float = 0.16            # target; the packing reports what it reached
-    density_kg_m3: float = 2400.0
-    seed: int = 1
-    bond_gap_ratio: float = 0.1       # bond neighbours closer than this times radius_min
-    ensemble: int = 1                 # packings per state point: seeds seed .. seed + N - 1
-    width_mm: float | None = None     # a rectangle (scene: compression) instead of the disc
-    height_mm: float | None = None
+    diameter_mm: float = key(100.0, "the disc's diameter", "mm", positive=True)
+    thickness_mm: float = key(50.0, "the specimen's thickness t (quasi-2D discs of thickness t)",
+                              "mm", positive=True)
+    radius_min_mm: float = key(1.0, "the smallest disc radius (radii uniform in the range)", "mm",
+                               positive=True)
+    radius_max_mm: float = key(2.0, "the largest disc radius", "mm", positive=True)
+    porosity: float = key(0.16, "the target porosity; the packing reports what it reached (it "
+                          "jams near 0.18)", "-", lo=0, hi=1, open_lo=True, open_hi=True)
+    density_kg_m3: float = key(2400.0, "the solid's density", "kg/m^3", positive=True)
+    seed: int = key(1, "the first packing's seed", "-", integer=True, nonnegative=True)
+    bond_gap_ratio: float = key(0.1, "bond every pair whose gap is below this times "
+                                "radius_min (1.0: an interaction range of about 1.4)", "-",
+                                nonnegative=True, hi=1.0)
+    ensemble: int = key(1, "packings per state point: seeds seed .. seed + N - 1", "-",
+                        integer=True, lo=1, hi=64)
+    width_mm: float | None = key(None, "a rectangle's width (scene: compression) instead of "
+                                 "the disc", "mm", positive=True)
+    height_mm: float | None = key(None, "a rectangle's height (scene: compression)", "mm",
+                                  positive=True)
 
 
 PLATENS = ("jaws", "flat")
@@ -64,57 +85,78 @@ class Strip:
     pressed into it by delta carries F = E_s t 2 r delta / h, and only discs within
     |x| <= width / 2 touch it (ASTM C496: 3.2 mm x 25 mm)."""
 
-    thickness_mm: float
-    width_mm: float
-    modulus_GPa: float
+    thickness_mm: float = key(REQUIRED, "the strip's thickness h", "mm", positive=True)
+    width_mm: float = key(REQUIRED, "the strip's width w (no wider than the disc)", "mm",
+                          positive=True)
+    modulus_GPa: float = key(REQUIRED, "the strip's modulus E_s (plywood: about 0.27)", "GPa",
+                             positive=True)
 
 
 @dataclass(frozen=True)
 class Loading:
-    platens: str = "jaws"             # ISRM curved jaws, or "flat": the paper's rigid walls
-    jaw_radius_ratio: float = 1.5     # jaw radius over disc radius (ISRM: 1.5)
-    platen_speed_m_s: float | None = None   # closing speed of the jaw gap (each jaw half of
-                                      # it); None: from the scene, see transit_times
-    transit_times: float = 40.0       # time to the expected peak, in wave transit times across
-                                      # the disc: the quasi-static margin (docs/measurements.md
-                                      # "Loading rate")
-    drop_fraction: float = 0.3        # stop once the load fell this far below its maximum: the
-                                      # split (docs/model.md "What the peak means": measured)
-    max_displacement_mm: float | None = None  # ... or at this jaw displacement; None: ten
-                                      # times the expected peak displacement
-    strip: Strip | None = None        # packing strips; None: the bearing touches the disc
-    platen_friction: float | None = None  # compression: the platens' friction coefficient
-                                      # (0: lubricated ends); None: the contacts' mu
-    machine_compliance_mm_per_kN: float = 0.0  # the frame and seating between the crosshead
-                                      # and the bearings: the platens' displacement a crosshead
-                                      # reads is the bearings' travel plus C F (read-off only)
+    platens: str = key("jaws", "ISRM curved jaws, or flat: the paper's rigid walls", "",
+                       choices=PLATENS)
+    jaw_radius_ratio: float = key(1.5, "the jaws' radius over the disc's (ISRM: 1.5)", "-",
+                                  lo=1, open_lo=True)
+    platen_speed_m_s: float | None = key(None, "the bearings' closing speed (each half of it); "
+                                         "none: from transit_times", "m/s", positive=True)
+    transit_times: float = key(40.0, "time to the expected peak in wave transit times across "
+                               "the specimen: the quasi-static margin (compression: 160)", "-",
+                               positive=True)
+    drop_fraction: float = key(0.3, "stop once the load fell this far below its maximum", "-",
+                               lo=0, hi=1, open_lo=True, open_hi=True)
+    max_displacement_mm: float | None = key(None, "... or at this bearing travel; none: ten "
+                                            "times the expected peak's", "mm", positive=True)
+    strip: Strip | None = key(None, "packing strips {thickness_mm, width_mm, modulus_GPa}; none: "
+                              "the bearing touches the disc")
+    platen_friction: float | None = key(None, "compression: the platens' friction coefficient "
+                                        "(0: lubricated ends); none: the contacts' mu", "-",
+                                        nonnegative=True)
+    machine_compliance_mm_per_kN: float = key(0.0, "the frame and seating a crosshead reads: "
+                                              "the platens' displacement is the bearings' "
+                                              "travel plus C F (read off, not run)", "mm/kN",
+                                              nonnegative=True)
 
 
 @dataclass(frozen=True)
 class Numerics:
-    timestep_factor: float = 0.5      # dt = factor * sqrt(m_min / k_max), k_max the stiffest mode
-    local_damping: float = 0.0        # Cundall local damping coefficient (0 = off)
-    bond_damping: float = 0.1         # bond damping, fraction of critical
-    contact_restitution: float = 0.5  # restitution of unbonded contacts (tsuji damping)
-    bond_types: int = 0               # bond_coeff types: 0 = one per bond (exact), N = N geometry
-                                      # bins (the bench measures what binning costs)
-    output_every: int = 100           # steps between curve samples and halt checks
-    wall_limit_s: float = 1800.0      # a run past this wall time ends with status timeout (>= 1 s:
-                                      # LAMMPS's timer counts whole seconds)
-    max_particles: int = 10000        # refuse specimens larger than this (C35 has 899)
+    timestep_factor: float = key(0.5, "dt = factor x sqrt(m_min / k_max), k_max the stiffest "
+                                 "mode (stable to 0.7)", "-", positive=True)
+    local_damping: float = key(0.0, "Cundall local damping (0: off)", "-", lo=0, hi=1,
+                               open_hi=True)
+    bond_damping: float = key(0.1, "bond damping, fraction of critical", "-", nonnegative=True,
+                              hi=1.0)
+    contact_restitution: float = key(0.5, "restitution of unbonded contacts (tsuji damping)",
+                                     "-", lo=0, hi=1, open_lo=True)
+    bond_types: int = key(0, "bond_coeff types: 0 one per bond (exact), N geometry bins", "-",
+                          integer=True, lo=0)
+    output_every: int = key(100, "steps between curve samples and halt checks", "-",
+                            integer=True, lo=1)
+    wall_limit_s: float = key(1800.0, "a run past this wall time ends as timeout (LAMMPS counts "
+                              "whole seconds)", "s", lo=1.0)
+    max_particles: int = key(10000, "refuse specimens larger than this (C35 has 899)", "-",
+                             integer=True, lo=2)
 
 
 @dataclass(frozen=True)
 class Microparameters:
-    E_c: float
-    kn_ks: float
-    mu: float
-    sigma_c: float
-    tau_c: float
-    beta: float = PARAMETER_DEFAULTS["beta"]   # bending share: sigma = F/A + beta M R / I
+    E_c: float = key(REQUIRED, "contact modulus: k_n = E_c t, bond k_r = E_c A / L", "GPa",
+                     positive=True)
+    kn_ks: float = key(REQUIRED, "normal over shear stiffness of contacts and bonds", "-",
+                       positive=True)
+    mu: float = key(REQUIRED, "friction coefficient of unbonded contacts", "-",
+                    nonnegative=True)
+    sigma_c: float = key(REQUIRED, "bond tensile strength: F_rc = sigma_c A", "MPa",
+                         positive=True)
+    tau_c: float = key(REQUIRED, "bond shear strength: F_sc = tau_c A", "MPa", positive=True)
+    beta: float = key(PARAMETER_DEFAULTS["beta"], "moment factor: a bond breaks where F/A + beta "
+                      "M Rb / I = sigma_c (1: the paper's PFC2D 3.1)", "-", positive=True)
 
     def as_dict(self) -> dict:
         return {p: getattr(self, p) for p in PARAMETERS}
+
+
+PARAMETER_UNITS = {f.name: f.metadata["unit"] for f in fields(Microparameters)}
 
 
 @dataclass(frozen=True)
@@ -159,23 +201,28 @@ class Target:
 
 @dataclass(frozen=True)
 class Calibration:
-    objective: str = "relative"       # or "paper" (eq. 7: kN and mm mixed as printed)
-    r2_threshold: float = 0.7
-    tolerance_percent: float = 2.0
-    iterations: int = 4
-    holdout: int = 0                  # fresh packings for the held-out check (0: the ensemble's N)
-    require_valid: bool = False       # exit 1 when the estimate is valid on fewer than 3 of 4
-                                      # packings (VALID_FRACTION_REQUIRED)
-    verify_packings: int = 0          # packings the estimate is verified on (0: the ensemble's N,
-                                      # which the sweep uses)
-    precision_percent: float = 0.0    # > 0: verify and hold out in batches of BATCH_PACKINGS
-                                      # until the 95 % half-width of the mean load is within it
-    max_packings: int = 48            # ... or this many packings are in (each of the two)
-    design: str = "paper"             # the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap
-                                      # (X0, +-D; a slope counts when |slope| >= 2 se)
-    local_slopes: bool = False        # the intervals and what pins what from a last sweep round
-                                      # the estimate itself (half the steps), not round the start:
-                                      # a curved response (Poisson's ratio in kn_ks) biases less
+    objective: str = key("relative", "relative residuals, or paper: eq. 7 as printed (kN and mm "
+                         "mixed)", "", choices=("relative", "paper"))
+    r2_threshold: float = key(0.7, "the paper design's rule: slopes with R^2 below it are 0", "-",
+                              lo=0, hi=1)
+    tolerance_percent: float = key(2.0, "converged within this or the 95 % interval of the "
+                                   "ensemble mean, the wider", "%", positive=True)
+    iterations: int = key(4, "secant iterations at most", "-", integer=True, lo=0)
+    holdout: int = key(0, "fresh packings for the held-out check (0: the ensemble's N)", "-",
+                       integer=True, lo=0)
+    require_valid: bool = key(False, "exit 1 unless 3 of 4 packings at the estimate are valid "
+                              "tests", "", boolean=True)
+    verify_packings: int = key(0, "packings the estimate is verified on (0: the ensemble's N)",
+                               "-", integer=True, lo=0)
+    precision_percent: float = key(0.0, "> 0: verify and hold out in batches of 4 until the 95 % "
+                                   "half-width of the mean load is within it", "%",
+                                   nonnegative=True, hi=100)
+    max_packings: int = key(48, "... or this many packings are in (each of the two)", "-",
+                            integer=True, lo=2, hi=256)
+    design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "
+                      "+-D; a slope counts at |t| >= 2)", "", choices=DESIGNS)
+    local_slopes: bool = key(False, "the intervals from a last sweep round the estimate itself "
+                             "(half the steps)", "", boolean=True)
 
 
 @dataclass(frozen=True)
@@ -221,7 +268,11 @@ class Study:
 # ---- validation ----------------------------------------------------------------------------
 
 def _number(file, key, value, *, positive=False, nonnegative=False, lo=None, hi=None,
-            integer=False, open_lo=False, open_hi=False, choices=None):
+            integer=False, open_lo=False, open_hi=False, choices=None, boolean=False):
+    if boolean:
+        if not isinstance(value, bool):
+            raise StudyError(file, key, f"must be true or false, got {value!r}")
+        return value
     if choices is not None:         # a word from a fixed list, not a number
         if value == "strips":
             raise StudyError(file, key, "strips are not a bearing: give loading.strip "
@@ -257,34 +308,16 @@ def _number(file, key, value, *, positive=False, nonnegative=False, lo=None, hi=
     return value if integer else float(value)
 
 
-# field -> validator keywords; every field of these sections is optional (dataclass default)
-_SECTION_RULES = {
-    "specimen": (Specimen, {
-        "diameter_mm": dict(positive=True), "thickness_mm": dict(positive=True),
-        "radius_min_mm": dict(positive=True), "radius_max_mm": dict(positive=True),
-        "porosity": dict(lo=0, hi=1, open_lo=True, open_hi=True),
-        "density_kg_m3": dict(positive=True), "seed": dict(integer=True, nonnegative=True),
-        "bond_gap_ratio": dict(nonnegative=True, hi=1.0),
-        "ensemble": dict(integer=True, lo=1, hi=64),
-        "width_mm": dict(positive=True), "height_mm": dict(positive=True)}),
-    "loading": (Loading, {
-        "platens": dict(choices=PLATENS),
-        "jaw_radius_ratio": dict(lo=1, open_lo=True),
-        "platen_speed_m_s": dict(positive=True), "transit_times": dict(positive=True),
-        "drop_fraction": dict(lo=0, hi=1, open_lo=True, open_hi=True),
-        "max_displacement_mm": dict(positive=True), "strip": None,
-        "platen_friction": dict(nonnegative=True),
-        "machine_compliance_mm_per_kN": dict(nonnegative=True)}),
-    "numerics": (Numerics, {
-        "timestep_factor": dict(positive=True), "local_damping": dict(lo=0, hi=1, open_hi=True),
-        "bond_damping": dict(nonnegative=True, hi=1.0),
-        "contact_restitution": dict(lo=0, hi=1, open_lo=True),
-        "bond_types": dict(integer=True, lo=0), "output_every": dict(integer=True, lo=1),
-        "wall_limit_s": dict(lo=1.0), "max_particles": dict(integer=True, lo=2)}),
-}
-_PARAMETER_RULES = {"E_c": dict(positive=True), "kn_ks": dict(positive=True),
-                    "mu": dict(nonnegative=True), "sigma_c": dict(positive=True),
-                    "tau_c": dict(positive=True), "beta": dict(positive=True)}
+def rules_of(cls) -> dict:
+    """A declared section's keys and their validator rules (None: a nested section)."""
+    return {f.name: (None if f.name == "strip" else f.metadata["rules"]) for f in fields(cls)}
+
+
+# every field of these sections is optional (its declared default)
+SECTIONS = {"specimen": Specimen, "loading": Loading, "numerics": Numerics,
+            "calibration": Calibration}
+_SECTION_RULES = {name: (cls, rules_of(cls)) for name, cls in SECTIONS.items()}
+_PARAMETER_RULES = rules_of(Microparameters)
 _TOP_KEYS = {"name", "scene", "tests", "specimen", "loading", "numerics", "initial", "steps",
              "fixed", "constraints", "target", "calibration"}
 
@@ -509,6 +542,21 @@ TARGET_QUANTITIES = {
     "compression": ("peak_stress_MPa", "axial_strain_at_peak", "youngs_modulus_GPa",
                     "poisson_ratio")}
 REQUIRED_TARGETS = {"brazilian": ("peak_load_kN", "peak_displacement_mm"), "compression": ()}
+# what each target quantity is (its unit is the key's last part); each may be a value or a list
+# of specimens' values, with the lab's scatter under unit_key(q, "sd")
+TARGET_DOCS = {
+    "peak_load_kN": "the splitting load (the maximum load)",
+    "peak_displacement_mm": "the displacement at the peak, in target.displacement's reading",
+    "lateral_expansion_mm": "the horizontal diameter's change at mid-height, at the peak",
+    "peak_stress_MPa": "compression: the UCS",
+    "axial_strain_at_peak": "compression: the gauge strain at the peak",
+    "youngs_modulus_GPa": "compression: the secant modulus to half the peak",
+    "poisson_ratio": "compression: lateral over axial strain to half the peak"}
+CURVE_DOCS = {
+    "displacement": "which displacement the lab read: specimen (the disc's own) or platens "
+                    "(the crosshead, strips and machine compliance included)",
+    "curve": "a CSV of the lab curve (displacement_mm,load_kN), relative to the study file",
+    "error_displacements_mm": "displacements at which the report gives the curve's load errors"}
 _CURVE_KEYS = ("displacement", "curve", "error_displacements_mm")   # the splitting test's
 
 
@@ -576,34 +624,7 @@ def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "tar
 
 
 def _calibration(file, raw) -> Calibration:
-    raw = _mapping(file, "calibration", raw)
-    known = {f.name for f in fields(Calibration)}
-    out = {}
-    for key, value in raw.items():
-        if key not in known:
-            raise StudyError(file, f"calibration.{key}", f"unknown key; known: {', '.join(known)}")
-        if key in ("objective", "design"):
-            allowed = ("relative", "paper") if key == "objective" else DESIGNS
-            if value not in allowed:
-                raise StudyError(file, f"calibration.{key}", f"must be one of "
-                                 f"{', '.join(allowed)}, got {value!r}")
-            out[key] = value
-        elif key in ("iterations", "holdout", "verify_packings"):
-            out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=0)
-        elif key == "max_packings":
-            out[key] = _number(file, f"calibration.{key}", value, integer=True, lo=2, hi=256)
-        elif key == "precision_percent":
-            out[key] = _number(file, f"calibration.{key}", value, nonnegative=True, hi=100)
-        elif key in ("require_valid", "local_slopes"):
-            if not isinstance(value, bool):
-                raise StudyError(file, f"calibration.{key}",
-                                 f"must be true or false, got {value!r}")
-            out[key] = value
-        elif key == "r2_threshold":
-            out[key] = _number(file, "calibration.r2_threshold", value, lo=0, hi=1)
-        else:
-            out[key] = _number(file, f"calibration.{key}", value, positive=True)
-    return Calibration(**out)
+    return _section(file, "calibration", raw)
 
 
 # --set NAME=VALUE reaches every scalar field of the study by its dotted path (a bare
@@ -611,7 +632,8 @@ def _calibration(file, raw) -> Calibration:
 # the rest numbers
 WORD_FIELDS = {"name", "scene", "loading.platens", "calibration.objective", "calibration.design",
                "target.displacement", "target.curve"}
-FLAG_FIELDS = {"calibration.require_valid"}
+FLAG_FIELDS = {f"calibration.{f.name}" for f in fields(Calibration)
+               if f.metadata["rules"].get("boolean")}
 _TARGET_KEYS = tuple(dict.fromkeys(k for scene in TARGET_QUANTITIES for k in target_keys(scene)
                                    if k != "error_displacements_mm"))
 
