@@ -319,7 +319,6 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         "max_displacement_mm": facts.get("max_displacement_mm"), "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),
-        "bonds_per_disc": packing.coordination,
         "broken_tensile": int((cracks[:, 3] == 0).sum()) if len(cracks) else 0,
         "broken_shear": int((cracks[:, 3] == 1).sum()) if len(cracks) else 0,
         "microparameters": study.initial.as_dict(), "timestep_s": dt_s,

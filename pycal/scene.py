@@ -37,7 +37,7 @@ BRAZILIAN = Scene(
     read_result=brazilian.read_result,
     quantities=("peak_load_kN", "peak_displacement_mm", "splitting_strength_MPa",
                 "platen_displacement_mm", "specimen_displacement_mm", "lateral_expansion_mm",
-                "initial_slope_kN_per_mm", "bonds_per_disc"),
+                "initial_slope_kN_per_mm", "coordination"),
     constants={k: getattr(render, k) for k in (
         "PEAK_LAW", "LOAD_LAW", "BETA_EXPONENT", "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_DIAMETER", "STRIP_BINS", "END_DEPTH_OVER_RMAX",
@@ -48,7 +48,7 @@ COMPRESSION = Scene(
     render=compression.render_deck, curve_columns=compression.CURVE_COLUMNS,
     read_result=compression.read_result,
     quantities=("peak_load_kN", "peak_displacement_mm", "peak_stress_MPa",
-                "axial_strain_at_peak", "youngs_modulus_GPa", "poisson_ratio", "bonds_per_disc"),
+                "axial_strain_at_peak", "youngs_modulus_GPa", "poisson_ratio", "coordination"),
     constants={k: getattr(compression, k) for k in (
         "STRAIN_LAW", "BETA_EXPONENT", "SHEAR_CAP", "STOP_AFTER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_EXPECTED",

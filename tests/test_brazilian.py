@@ -71,9 +71,10 @@ def test_jaws_touch_the_disc_without_preload(small_result):
         _, _, _, diameter, _, x, y, _ = map(float, line.split())
         atoms.append((x, y, diameter / 2))
     x, y, r = np.array(atoms).T
-    # the coordination a run reports is the data file's: two ends per bond line over its atoms
+    # the coordination (bonds per disc) a run reports is the data file's: two ends per bond
+    # line over its atoms (rounded to 3 decimals in result.json)
     bonds = len(data.split("Bonds")[1].strip().splitlines())
-    assert small_result["bonds_per_disc"] == pytest.approx(2 * bonds / len(atoms), rel=1e-12)
+    assert abs(small_result["coordination"] - 2 * bonds / len(atoms)) <= 5e-4
     rj = value["jaw_radius"]
     assert rj == 1.5 * 0.015                                 # ISRM: 1.5 times the disc radius
     for yc in (value["yc_top"], value["yc_bot"]):
