@@ -138,3 +138,4 @@ def test_a_failed_run_is_retried_once_at_half_the_step():
     jump.search(probe, probe(0.0, 0.0), AIM)
     first, retry = seen[1], seen[2]
     assert retry == pytest.approx((first[0] / 2, first[1] / 2), rel=1e-12)
+

@@ -74,3 +74,26 @@ def test_deck_refuses_text_in_place_of_a_number(small_study, store):
         num("1; shell rm -rf /")
     with pytest.raises(ValueError):
         num(float("nan"))
+
+
+def test_the_loading_rate_law_follows_the_moment_factor_and_is_unchanged_at_1():
+    """The expected peak that sets the loading rate: the disc's own travel 2.1 D s / E_c with
+    s = sigma_c beta^-0.25 (splitting; strips add their indentation under 0.5 s D t), and the
+    rectangle's strain 1.9 g sigma_c / E_c with g = beta^-0.75, at most 0.8 tau_c / sigma_c and
+    at least 1. By hand for the small disc (D 30 mm, bare jaws) and rectangle (H 40 mm)."""
+    from pycal import compression, render
+
+    root = SMALL.parent.parent
+    disc = load_study(root / "small" / "study.yaml")
+    rect = load_study(root / "small-compression" / "study.yaml")
+    for beta, gain_s in ((1.0, 1.0), (0.5, 0.5 ** -0.25), (0.1, 0.1 ** -0.25)):
+        x = {"E_c": 3.0, "sigma_c": 10.0, "tau_c": 110.0, "beta": beta}
+        assert render.expected_peak_mm(disc.with_microparameters(**x)) == pytest.approx(
+            2.1 * 30 * 10.0 * gain_s / 3000.0, rel=1e-12)
+    for beta, tau, gain_c in ((1.0, 110.0, 1.0), (0.5, 110.0, 0.5 ** -0.75),
+                              (0.1, 110.0, 0.1 ** -0.75),     # 5.62 < 0.8 x 11 = 8.8
+                              (0.1, 30.0, 0.8 * 3.0),         # capped: 0.8 x 3 = 2.4 < 5.62
+                              (1.0, 10.0, 1.0)):              # never below the beta-1 law
+        x = {"E_c": 3.0, "sigma_c": 10.0, "tau_c": tau, "beta": beta}
+        assert compression.expected_peak_mm(rect.with_microparameters(**x)) == pytest.approx(
+            1.9 * 10.0 * gain_c / 3000.0 * 40.0, rel=1e-12)
