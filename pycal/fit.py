@@ -360,7 +360,9 @@ def load_fit_json(source: str | Path) -> Fit:
         text = (source if text_given else sys.stdin.read() if path == "stdin"
                 else path.read_text())
         data = json.loads(text)
-        return Fit(x0=data["x0"], coefficients=data["coefficients"],
+        # a fit from before beta (or another tool's) holds the paper's five: beta at its default
+        x0 = {**PARAMETER_DEFAULTS, **data["x0"]}
+        return Fit(x0=x0, coefficients=data["coefficients"],
                    slopes=data.get("slopes_fitted", data["coefficients"]), r2=data["r2"],
                    intercepts=data["intercepts"], at_x0=data.get("at_x0", {}),
                    threshold=data.get("r2_threshold", 0.7), slope_se=data.get("slope_se", {}),

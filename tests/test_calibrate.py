@@ -230,7 +230,7 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     from pycal.calibrate import jump_point
 
     study = load_study(C35)
-    x = {"E_c": 10.0, "kn_ks": 1.0, "mu": 1.24, "sigma_c": 60.0, "tau_c": 180.0}
+    x = {"E_c": 10.0, "kn_ks": 1.0, "mu": 1.24, "sigma_c": 60.0, "tau_c": 180.0, "beta": 1.0}
     new = jump_point(study, x, math.log(0.25), math.log(0.5))
     sigma, tau = 15.0, 45.0
     deficit = 100.0 - (tau - sigma)
@@ -238,7 +238,7 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     half_lambda = deficit / (tau ** 2 + sigma ** 2 / 100)
     expected = {"E_c": 5.0, "kn_ks": 1.0, "mu": study.fixed.get("mu", 1.24),
                 "sigma_c": sigma - sigma ** 2 / 100 * half_lambda,
-                "tau_c": tau + tau ** 2 * half_lambda}
+                "tau_c": tau + tau ** 2 * half_lambda, "beta": 1.0}
     # SLSQP lands within 1e-8 of it (measured 7e-9); 1e-6 relative leaves room for that and is
     # far below a wrong weighting (sigma_c weighted 1, like tau_c, would end at 8.0 MPa)
     for name, value in expected.items():
