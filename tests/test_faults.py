@@ -187,6 +187,7 @@ def test_run_key_changes_with_every_field_family(small_study, tmp_path, monkeypa
     changed = {
         "specimen": replace(small_study, specimen=replace(small_study.specimen, seed=7)),
         "microparameters": small_study.with_microparameters(sigma_c=31.0),
+        "moment factor": small_study.with_microparameters(beta=0.5),
         "numerics": replace(small_study, numerics=replace(small_study.numerics,
                                                           timestep_factor=0.15)),
         "loading": replace(small_study, loading=replace(small_study.loading,
