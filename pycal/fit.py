@@ -155,8 +155,14 @@ def _close(a: float, b: float) -> bool:
 
 
 def _line_rows(rows: list[dict], x0: dict, p: str) -> list[dict]:
-    """The rows of parameter p's line: every other parameter at X0."""
-    return [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS if q != p)]
+    """The rows of parameter p's line: every other parameter at X0 (a microparameter a row or
+    X0 leaves out, beta, at its default)."""
+    return [row for row in rows if all(_close(_value(row, q), _value(x0, q))
+                                       for q in PARAMETERS if q != p)]
+
+
+def _value(x: dict, p: str) -> float:
+    return x[p] if p in x else PARAMETER_DEFAULTS[p]
 
 
 T_MIN = 2.0        # the cheap design's rule: a slope counts when |slope| >= 2 se (95 %)
@@ -203,7 +209,8 @@ def fit_table(rows: list[dict], x0: dict, parameters: list[str], threshold: floa
     slope_se = {r: {} for r in responses}
     r2 = {r: {} for r in responses}
     points, valid = {}, {}
-    centre = [row for row in rows if all(_close(row[q], x0[q]) for q in PARAMETERS)]
+    x0 = {**PARAMETER_DEFAULTS, **x0}
+    centre = [row for row in rows if all(_close(_value(row, q), x0[q]) for q in PARAMETERS)]
     for p in parameters:
         sel = _line_rows(rows, x0, p)
         xs = np.array([row[p] for row in sel])
