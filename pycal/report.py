@@ -340,9 +340,10 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     jump_runs = sum(1 for s in cal.history if s.kind == "jump")
     lines += ["## The physics jump", "",
               f"The run at X0 peaked at {cal.history[0].result['peak_load_kN']:.4g} kN, "
-              f"{cal.history[0].result['peak_displacement_mm']:.4g} mm. Scaling the strengths "
-              "by F*/F and E_c so that strength/E_c lands on d* moved X0 to the sweep centre "
-              f"above in {jump_runs} run(s):", "",
+              f"{cal.history[0].result['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
+              "the laws F ~ strength and d ~ strength / E_c, steps of at most 10x then 3x, a "
+              "strength bracket bisected where the load stops following them) moved X0 to the "
+              f"sweep centre above, its best run, in {jump_runs} run(s):", "",
               "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
               "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for n, s in enumerate(cal.history):
