@@ -1,11 +1,11 @@
 """Calibration: physics jump, one-at-a-time sweep, fit, estimate, verify, then iterate.
 
-1. Jump (the paper lacks it): peak load grows about in proportion to the bond strengths and
-   the displacement at peak about as strength / E_c. From the run at X0, scale sigma_c and tau_c
-   by s and E_c by e, solving those laws for the target (a Newton step in log space); after each
-   jump run the 2x2 log-Jacobian is corrected by Broyden's update, for up to three runs or until
-   both errors are below 5 %. Fixed parameters take their fixed values; the steps of the rescaled
-   parameters scale with them (relative steps kept).
+1. Jump (the paper lacks it; its rules are jump.py's): peak load grows about in proportion to
+   the bond strengths and the displacement at peak about as strength / E_c. From the run at X0,
+   sigma_c and tau_c are scaled by s and E_c by e in limited log steps on those laws, a strength
+   bracket is bisected where the load stops following them, for up to jump.MAX_RUNS runs or
+   until both errors are below 5 %. Fixed parameters take their fixed values; the steps of the
+   rescaled parameters scale with them (relative steps kept).
 2. Sweep the free parameters one at a time around the jump point; fit; solve for the estimate
    nearest the jump point in step units; run it (verification).
 3. While the verified errors exceed the tolerance and iterations remain: correct the fitted
