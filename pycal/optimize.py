@@ -223,8 +223,10 @@ NEEDS = {
     "kn_ks": "Poisson's ratio of a compression test (poisson_ratio) would: kn_ks sets it",
     "mu": "a compression test whose bonds break in shear would: mu acts once they have broken",
     "sigma_c": "a strength target (the splitting load, or the compressive strength) would",
-    "tau_c": "a compression test with tau_c / sigma_c < 5 would: its strength responds to "
-             "tau_c there"}
+    "tau_c": "a compression test at a moment factor beta below 1 would: its strength follows "
+             "tau_c there (docs/model.md, the map)",
+    "beta": "a compression test would: its strength follows beta far more than the splitting "
+            "load does"}
 RESPONDS = 0.05      # a scaled slope below this (of the strongest) is no response
 
 

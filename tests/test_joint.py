@@ -139,8 +139,14 @@ def test_pinning_names_the_quantity_behind_each_direction_and_what_a_parameter_l
     assert by["1.00 E_c"] == {"q1": 1.0}
     assert list(by[next(c for c in by if "sigma_c" in c)]) == ["q2"]
     assert "kn_ks: no measured quantity responds" in out["needs"]["kn_ks"]
-    assert "tau_c / sigma_c < 5" in out["needs"]["tau_c"]
+    assert "moment factor beta below 1" in out["needs"]["tau_c"]
     assert "q2 respond" in out["needs"]["tau_c"]       # it responds, but only with sigma_c
+    # a free moment factor that nothing pins is named too (it has its own advice)
+    steps_b = {**steps, "beta": 0.1}
+    out_b = pinning(LinearModel({"q1": 0.0, "q2": 0.0}, {"q1": {"E_c": 1.0},
+                                                        "q2": {"sigma_c": 0.5, "tau_c": 0.5}}),
+                    list(steps_b), steps_b, target)
+    assert "beta: no measured quantity responds; a compression test" in out_b["needs"]["beta"]
     # just above the response threshold, kn_ks is one of q2's parameters
     assert RESPONDS == 0.05
     assert "q2 respond" in pinning(model(0.06), free, steps, target)["needs"]["kn_ks"]
