@@ -32,10 +32,20 @@ def _columns(run_dir: str) -> dict[str, np.ndarray]:
     return {name: data[:, k] for k, name in enumerate(rows[0])}
 
 
+def _strip_ensemble(which: str, store):
+    study = load_study(SMALL, [*STRIP, f"target.displacement={which}"])
+    return which, study, run_ensemble(study, store, progress=False)
+
+
 @pytest.fixture(scope="module", params=["specimen", "platens"])
 def strip_ensemble(request, store):
-    study = load_study(SMALL, [*STRIP, f"target.displacement={request.param}"])
-    return request.param, study, run_ensemble(study, store, progress=False)
+    return _strip_ensemble(request.param, store)
+
+
+@pytest.fixture(scope="module")
+def specimen_ensemble(store):
+    """The strip study read as a lab with an extensometer reads it (the runs are the same)."""
+    return _strip_ensemble("specimen", store)
 
 
 def test_each_member_peak_lies_on_its_own_plotted_curve(strip_ensemble):
@@ -61,14 +71,12 @@ def test_each_member_peak_lies_on_its_own_plotted_curve(strip_ensemble):
 
 
 def test_a_specimen_lab_curve_matches_the_run_it_came_from_only_in_its_own_displacement(
-        strip_ensemble):
+        specimen_ensemble):
     """A lab curve made from a known run's specimen column, up to its peak (an extensometer on
     the disc), has curve R^2 1 against that run read in the specimen displacement; read in the
     platens' travel (the old behaviour), the same run's curve is stretched by the strips'
     indentation and does not match."""
-    which, _, result = strip_ensemble
-    if which != "specimen":
-        pytest.skip("the lab curve is the specimen's")
+    _, _, result = specimen_ensemble
     run_dir = result["members"][0]["run_dir"]
     cols = _columns(run_dir)
     peak = int(np.argmax(cols["load_kN"]))
@@ -97,13 +105,14 @@ def test_the_initial_slope_is_in_the_target_displacement(strip_ensemble):
         assert m["initial_slope_kN_per_mm"] == pytest.approx(slope, rel=1e-6)
 
 
-def test_the_machine_compliance_shifts_the_crosshead_curve_by_exactly_c_f(strip_ensemble, store):
+def test_the_machine_compliance_shifts_the_crosshead_curve_by_exactly_c_f(specimen_ensemble,
+                                                                          store):
     """loading.machine_compliance_mm_per_kN C: the crosshead reads the bearings' travel plus
     C F at every sample, and at the peak; the runs are the same runs (C is read off, not
     run), and the disc's own displacement does not move."""
     from pycal.run import run_key
 
-    which, study, result = strip_ensemble
+    _, study, result = specimen_ensemble
     c = 0.02           # mm per kN: a stiff frame's 0.5 mm at 25 kN
     stiff = load_study(SMALL, [*STRIP, "target.displacement=platens",
                                f"loading.machine_compliance_mm_per_kN={c}"])
