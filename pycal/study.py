@@ -623,10 +623,6 @@ def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "tar
         peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se, quantities=extra)
 
 
-def _calibration(file, raw) -> Calibration:
-    return _section(file, "calibration", raw)
-
-
 # --set NAME=VALUE reaches every scalar field of the study by its dotted path (a bare
 # microparameter is initial.NAME); these take text, calibration.require_valid true or false,
 # the rest numbers
@@ -858,7 +854,7 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
     constraints = _constraints(path, raw.get("constraints"))
     study = Study(path=path, name=name, numerics=numerics, initial=initial, steps=steps,
                   fixed=fixed, constraints=constraints,
-                  calibration=_calibration(path, raw.get("calibration")), **own)
+                  calibration=_section(path, "calibration", raw.get("calibration")), **own)
     # each test is a study of its own (the shared sections with its scene, specimen, loading
     # and target), named STUDY.TEST; the study itself carries the first test's
     return replace(study, tests=tuple((t, replace(study, name=f"{name}.{t}", **parts))
