@@ -30,6 +30,12 @@ def displacement_of(study: Study) -> str:
     return study.target.displacement if study.target is not None else "specimen"
 
 
+def reading(study: Study) -> tuple[str, float]:
+    """How a splitting test's lab read its displacement: which one, and the machine's
+    compliance (mm per kN) a crosshead reading adds."""
+    return displacement_of(study), study.loading.machine_compliance_mm_per_kN
+
+
 def load_displacement(curve: np.ndarray, which: str,
                       compliance_mm_per_kN: float = 0.0) -> np.ndarray:
     """The curve as rows (displacement mm, load kN) in the displacement `which` names: every
@@ -89,7 +95,7 @@ def with_displacement(result: dict, study: Study) -> dict:
     measured (`target.displacement`): the disc's own shortening (stored default) or the
     platens' travel, strips included, with the machine's compliance C: the crosshead reads
     C F more at the peak, and its initial stiffness is the run's in series with 1 / C."""
-    c = study.loading.machine_compliance_mm_per_kN
+    which, c = reading(study)
     if c and result.get("platen_displacement_mm") is not None:
         slope = result.get("platen_initial_slope_kN_per_mm")
         result = {**result,
@@ -97,7 +103,7 @@ def with_displacement(result: dict, study: Study) -> dict:
                   + c * result["peak_load_kN"],
                   "platen_initial_slope_kN_per_mm": None if not slope else
                   1.0 / (1.0 / slope + c)}
-    if displacement_of(study) == "platens":
+    if which == "platens":
         return {**result, "peak_displacement_mm": result.get("platen_displacement_mm"),
                 "initial_slope_kN_per_mm": result.get("platen_initial_slope_kN_per_mm")}
     return result

@@ -60,7 +60,8 @@ def cmd_run(args) -> int:
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
     if study.specimen.ensemble == 1 and result.get("run_dir"):
-        from .report import plot_run_curve, reading
+        from .brazilian import reading
+        from .report import plot_run_curve
         how = reading(study) if study.scene == "brazilian" else ("platens", 0.0)
         result["curve_png"] = str(plot_run_curve(result["run_dir"], *how))
     if not args.json:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .brazilian import DISPLACEMENT_LABEL, displacement_of, load_displacement
+from .brazilian import DISPLACEMENT_LABEL, load_displacement, reading
 from .calibrate import runs_text
 from .ensemble import valid_count
 from .fit import fit_markdown, plot_fit
@@ -34,12 +34,6 @@ def splitting_curve(run_dir: str | None, which: str, compliance_mm_per_kN: float
     """A splitting run's (displacement mm, load kN) rows in the displacement `which` names
     (the platens' with the machine's compliance)."""
     return load_displacement(load_curve(run_dir), which, compliance_mm_per_kN)
-
-
-def reading(study) -> tuple[str, float]:
-    """How a splitting test's lab read its displacement: which one, and the machine's
-    compliance (mm per kN) a crosshead reading adds."""
-    return displacement_of(study), study.loading.machine_compliance_mm_per_kN
 
 
 def plot_run_curve(run_dir: str, which: str = "platens", compliance_mm_per_kN: float = 0.0
