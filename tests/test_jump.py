@@ -88,8 +88,8 @@ def test_a_saturating_load_neither_runs_away_nor_stalls(teaches):
     assert factors[0] <= 10.0 * (1 + 1e-9)
     assert all(f <= 3.0 * (1 + 1e-9) for f in factors[1:])
     k = jump.best(probes, AIM)
-    assert max(_errors(probes[k])) < jump.GOOD_ENOUGH
-    assert len(probes) <= jump.MAX_RUNS
+    assert max(_errors(probes[k])) < 0.05           # the stop rule: 5 % on both
+    assert len(probes) <= 8            # at most 8 runs
 
 
 def test_a_cliff_is_bracketed_and_bisected_in_log_space():
@@ -97,7 +97,7 @@ def test_a_cliff_is_bracketed_and_bisected_in_log_space():
     next strength is the log-midpoint of the bracket (their secant slope, 17, is no law), so the
     bracket's width halves with every run and no run leaves it."""
     probes = _search(cliff, teaches=False)     # the laws as they are: exact numbers below
-    assert len(probes) == jump.MAX_RUNS
+    assert len(probes) == 8             # the run budget: 8
     assert [math.exp(p.log_s) for p in probes[:4]] == pytest.approx([1, 0.9, 0.81, 0.729],
                                                                      rel=1e-12)
     lo, hi = math.log(0.729), math.log(0.81)
@@ -108,7 +108,7 @@ def test_a_cliff_is_bracketed_and_bisected_in_log_space():
         else:
             hi = p.log_s
     assert lo < math.log(CLIFF_AT) < hi
-    assert hi - lo == pytest.approx(math.log(0.81 / 0.729) / 2 ** (jump.MAX_RUNS - 4), rel=1e-9)
+    assert hi - lo == pytest.approx(math.log(0.81 / 0.729) / 2 ** (8 - 4), rel=1e-9)
 
 
 def test_runs_that_contradict_the_laws_do_not_overrule_them():
@@ -118,7 +118,7 @@ def test_runs_that_contradict_the_laws_do_not_overrule_them():
     a = jump.Probe(0.0, 0.0, math.log(80.0), 0.0, teaches=True)
     b = jump.Probe(-1.0, 0.0, math.log(80.0) - 0.05, -1.0, teaches=True)
     learned = jump.update(jump.PHYSICS.copy(), a, b)
-    assert learned[0, 0] == pytest.approx(1.0 - jump.SLOPE_BAND)
+    assert learned[0, 0] == pytest.approx(0.5)     # the law 1 less the band 0.5
     assert np.array_equal(jump.update(jump.PHYSICS.copy(), a, jump.Probe(
         -1.0, 0.0, math.log(80.0) - 0.05, -1.0, teaches=False)), jump.PHYSICS)
 
