@@ -139,3 +139,17 @@ def test_a_failed_run_is_retried_once_at_half_the_step():
     first, retry = seen[1], seen[2]
     assert retry == pytest.approx((first[0] / 2, first[1] / 2), rel=1e-12)
 
+
+
+@pytest.mark.parametrize(("d_log_disp", "accepted"), [(-0.6, True), (-0.4, False), (0.0, False)])
+def test_an_update_that_leaves_the_laws_nearly_singular_is_refused(d_log_disp, accepted):
+    """Runs at (0, 0) and (1, 1) whose load did not move and whose displacement fell by
+    `d_log_disp`: Broyden gives rows [0.5, -0.5] and [1 + r/2, -1 + r/2] (r = d_log_disp),
+    all inside the band, with determinant r / 2. The guard keeps an update whose |det| is at
+    least 0.25 (a quarter of the laws' 1): -0.3 is kept, -0.2 and 0 are refused."""
+    a = jump.Probe(0.0, 0.0, 0.0, 0.0, teaches=True)
+    b = jump.Probe(1.0, 1.0, 0.0, d_log_disp, teaches=True)
+    out = jump.update(jump.PHYSICS.copy(), a, b)
+    r = d_log_disp
+    assert np.allclose(out, [[0.5, -0.5], [1 + r / 2, -1 + r / 2]]) is accepted
+    assert np.array_equal(out, jump.PHYSICS) is not accepted
