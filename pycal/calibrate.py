@@ -61,10 +61,12 @@ class Step:
     result: dict
     errors: dict = field(default_factory=dict)     # response -> error against its target, %
     load_keys: tuple = joint.JUMP_KEYS      # the splitting test's load and displacement keys
+    fitted: tuple = ()    # the responses the linear model fits (default: every one with an error)
+    compliance: dict | None = None          # the machine compliance fitted at this step
 
     @property
     def responses(self) -> tuple:
-        return tuple(self.errors)
+        return self.fitted or tuple(self.errors)
 
     @property
     def response(self) -> np.ndarray:
@@ -181,6 +183,17 @@ class Calibration:
         self.main = joint.primary(study)
         self.jump_test = self.main[0] if self.main else None
         self.load_keys = tuple(joint.prefix(self.jump_test) + k for k in joint.JUMP_KEYS)
+        # calibration.compliance: fit: C F takes up the crosshead's displacement, so the linear
+        # model leaves that response out and the jump aims a gauge modulus for E_c instead
+        self.fit_compliance = study.calibration.compliance == "fit"
+        self.jump_tests, self.jump_keys = [self.jump_test], self.load_keys
+        if self.fit_compliance:
+            comp = self._check_compliance_fit()
+            self.jump_tests = [self.jump_test, comp]
+            self.jump_keys = (self.load_keys[0], joint.prefix(comp) + "youngs_modulus_GPa")
+        self.fitted = tuple(r for r in self.responses
+                            if not (self.fit_compliance and r == self.load_keys[1]))
+        self.fit_target = {r: self.target[r] for r in self.fitted}
         self.history: list[Step] = []
         self._best: Step | None = None     # set by run()
         self.fits = []
@@ -190,20 +203,55 @@ class Calibration:
         self.notes: list[str] = []
         self.phase = "the run at X0"   # where a stop happened, for its message
 
+    def _check_compliance_fit(self) -> str:
+        """calibration.compliance: fit needs a crosshead reading to fit and a modulus to pin E_c
+        (exit 2 before any run); returns the modulus test's name."""
+        where = "calibration.compliance"
+        if self.main is None or self.main[1].target.displacement != "platens":
+            raise StudyError(self.study.path, where, "fit needs a splitting test whose "
+                             "target.displacement is platens (the crosshead's reading)")
+        if self.main[1].loading.machine_compliance_mm_per_kN:
+            raise StudyError(self.study.path, where, "fit, and loading."
+                             "machine_compliance_mm_per_kN is given too: set one or the other")
+        comp = joint.modulus_test(self.study) if self.study.tests else None
+        if comp is None:
+            raise StudyError(self.study.path, where, "fit needs a compression test with a "
+                             "youngs_modulus_GPa target under tests: (with C free, only a "
+                             "modulus pins E_c)")
+        return comp
+
     def _run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
-             record: bool = True) -> Step:
+             record: bool = True, compliance: float | None = None) -> Step:
         """One state point on every test (`plan(test)`: its seed offset and packings; default
-        its ensemble; `jump_only`: the splitting test alone, judged by its two)."""
-        only = [self.jump_test] if jump_only else None
-        result = joint.run_points(self.study, [x], self.store, only=only, plan=plan,
+        its ensemble; `jump_only`: the tests the jump aims, judged by its two quantities).
+        With calibration.compliance: fit the crosshead's reading takes `compliance` (mm/kN),
+        or, when None, the compliance fitted to this very result."""
+        only = self.jump_tests if jump_only else None
+        fitted_c = None
+        study = self.study if compliance is None else self._with_compliance(compliance)
+        result = joint.run_points(study, [x], self.store, only=only, plan=plan,
                                   workers=self.workers, scheduler=self.scheduler,
                                   progress=False)[0]
         self._count_runs([result])
-        aims = ({k: self.target[k] for k in self.load_keys} if jump_only else self.target)
-        step = Step(kind, dict(x), result, _errors(result, aims), self.load_keys)
+        if (self.fit_compliance and compliance is None and not jump_only
+                and result["status"] == "ok"):
+            fitted_c = fitted_compliance(result["tests"][self.jump_test], *(
+                f[self.load_keys[1]] for f in (self.target, self.target_se)))
+            # the same stored runs, read with C F added (C >= 0: a frame has no negative give)
+            result = joint.run_points(self._with_compliance(max(fitted_c["mm_per_kN"], 0.0)),
+                                      [x], self.store, plan=plan, workers=self.workers,
+                                      scheduler=self.scheduler, progress=False)[0]
+        elif compliance is not None:
+            fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None}
+        aims = ({k: self.target[k] for k in self.jump_keys} if jump_only else self.target)
+        step = Step(kind, dict(x), result, _errors(result, aims), self.load_keys,
+                    () if jump_only else self.fitted, fitted_c)
         if record:
             self.history.append(step)
         return step
+
+    def _with_compliance(self, compliance_mm_per_kN: float) -> Study:
+        return joint.with_compliance(self.study, self.jump_test, compliance_mm_per_kN)
 
     def _plan(self, stage: str, batch: int = 0):
         """Each test's (seed offset, packings) at a stage: `first` (the jump: its first
@@ -225,13 +273,17 @@ class Calibration:
                                       max(held, cal.max_packings))
         return plan
 
-    def _measure(self, kind: str, x: dict, stage: str = "verify") -> Step:
+    def _measure(self, kind: str, x: dict, stage: str = "verify",
+                 compliance: float | None = None) -> Step:
         """The estimate (or the held-out check) on its packings; with
         calibration.precision_percent, in batches of BATCH_PACKINGS until the 95 % half-width
-        of its own mean load is within it (or max_packings are in, or a run failed)."""
+        of its own mean load is within it (or max_packings are in, or a run failed).
+        `compliance`: a fitted compliance to read it with (the held-out check takes the
+        verified one's; None: fitted to this step when calibration.compliance is fit)."""
         cal, batch = self.study.calibration, 0
         while True:
-            step = self._run(kind, x, plan=self._plan(stage, batch), record=False)
+            step = self._run(kind, x, plan=self._plan(stage, batch), record=False,
+                             compliance=compliance)
             packings = len(step.result.get("seeds") or [])
             if (not cal.precision_percent or step.result.get("status") != "ok"
                     or packings >= cal.max_packings
@@ -278,26 +330,26 @@ class Calibration:
                                    scheduler=self.scheduler, progress=self.progress,
                                    label="calibration sweep")
         self._count_runs(results)
-        stacked = (*self.responses, *map(se_key, self.responses))
+        stacked = (*self.fitted, *map(se_key, self.fitted))
         rows = _usable(table_rows(points, results, stacked))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
         fit = fit_table(rows, centre, free, cal.r2_threshold, source=str(self.study.path),
-                        responses=self.responses, rule="t" if cal.design == "cheap" else "r2")
+                        responses=self.fitted, rule="t" if cal.design == "cheap" else "r2")
         self.fits.append((centre, steps, fit, table_rows(points, results, stacked),
                           member_rows(points, results)))
         return fit
 
     def _solve(self, model, centre, steps, anchor):
         return solve(model, centre, steps, self.study.free(), self.study.fixed,
-                     self.study.constraints, self.target, self.study.calibration.objective,
+                     self.study.constraints, self.fit_target, self.study.calibration.objective,
                      source=str(self.study.path), anchor=anchor)
 
     def _jump(self, current: Step) -> Step:
         """Rescaling runs from X0 (`current`) by the rules of jump.py; the best of them."""
         x0 = current.x
-        load, disp = self.load_keys
-        aim = (math.log(self.target[load]), math.log(self.target[disp]))
+        load, second = self.jump_keys
+        aim = (math.log(self.target[load]), math.log(self.target[second]))
         steps = [current]
 
         def evaluate(log_s: float, log_e: float) -> jump_rules.Probe | None:
@@ -310,14 +362,16 @@ class Calibration:
             steps.append(nxt)
             return self._probe(nxt, log_s, log_e)
 
-        probes = jump_rules.search(evaluate, self._probe(current, 0.0, 0.0), aim)
+        law = jump_rules.MODULUS_LAW if self.fit_compliance else jump_rules.PHYSICS
+        probes = jump_rules.search(evaluate, self._probe(current, 0.0, 0.0), aim, law)
         return steps[jump_rules.best(probes, aim)]
 
     def _probe(self, step: Step, log_s: float, log_e: float) -> jump_rules.Probe:
-        """A jump run on the jump's log scales (its load and displacement against X0's)."""
-        r, (load, disp) = step.result, self.load_keys
+        """A jump run on the jump's log scales (its load and displacement, or gauge modulus,
+        against X0's)."""
+        r, (load, second) = step.result, self.jump_keys
         return jump_rules.Probe(
-            log_s, log_e, math.log(r[load]), math.log(r[disp]),
+            log_s, log_e, math.log(r[load]), math.log(r[second]),
             teaches=(r["status"] == "ok" and r.get("valid") is True
                      and r.get("quasi_static") is not False),
             censored=r["status"] == "no_peak")
@@ -338,6 +392,9 @@ class Calibration:
             best, done, fit_used, centre_steps = self._iterate(best, current, fit,
                                                                centre_steps, iterations)
             self._best = best
+            if best.compliance is not None:     # the report reads the crosshead with it
+                self.main = (self.jump_test, dict(self._with_compliance(
+                    max(best.compliance["mm_per_kN"], 0.0)).tests)[self.jump_test])
             self.phase = "the held-out check"
             return self._summary(best, done, fit_used, centre_steps, start)
         except StudyError as exc:
@@ -467,10 +524,11 @@ class Calibration:
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above
         n = study.specimen.ensemble
-        held = self._measure("holdout", best.x, "holdout")
-        response_se = {r: self._combined_se(best.result, r) for r in self.responses}
-        spread = uncertainty(model_used, best.x, free, centre_steps, self.target, response_se,
-                             fit_used.slope_se, fit_used.x0)
+        held = self._measure("holdout", best.x, "holdout", compliance=None if
+                             best.compliance is None else max(best.compliance["mm_per_kN"], 0))
+        response_se = {r: self._combined_se(best.result, r) for r in self.fitted}
+        spread = uncertainty(model_used, best.x, free, centre_steps, self.fit_target,
+                             response_se, fit_used.slope_se, fit_used.x0)
         if n == 1 and not any(self.target_se.values()):
             # one packing and an exact target measure no scatter: an interval would be a lie
             spread["interval"] = {p: None for p in spread["interval"]}
@@ -490,7 +548,8 @@ class Calibration:
             "objective": misfit({r: best.result[r] for r in self.responses}, self.target,
                                 study.calibration.objective),
             **spread,
-            "pinning": pinning(model_used, free, centre_steps, self.target),
+            "pinning": pinning(model_used, free, centre_steps, self.fit_target),
+            "compliance": self._compliance(best),
             "responses": list(self.responses),
             "holdout": self._holdout(held),
             "tests": self._tests(best, held),
@@ -506,6 +565,22 @@ class Calibration:
             "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in self.history),
         }
+
+    def _compliance(self, best: Step) -> dict:
+        """The machine compliance the crosshead was read with: given, or fitted at the
+        estimate with its 95 % interval (the verified ensemble's scatter and the target's)."""
+        if not self.fit_compliance:
+            c = self.main[1].loading.machine_compliance_mm_per_kN if self.main else 0.0
+            return {"mode": "given", "mm_per_kN": c, "interval": None}
+        c = best.compliance or {"mm_per_kN": None, "se_mm_per_kN": None}
+        value, se = c["mm_per_kN"], c["se_mm_per_kN"]
+        out = {"mode": "fit", "mm_per_kN": value, "se_mm_per_kN": se,
+               "interval": None if se is None else [value - Z95 * se, value + Z95 * se]}
+        if value is not None and value < 0:
+            self.notes.append(f"the fitted compliance is negative ({value:.4g} mm/kN): the "
+                              "model's own platen travel exceeds the crosshead's target; read "
+                              "with C = 0")
+        return out
 
     def _tests(self, best: Step, held: Step) -> dict:
         """Per test and quantity: the target, the verified and held-out means with their se,
@@ -551,7 +626,7 @@ class Calibration:
 
     def _holdout(self, held: Step) -> dict:
         r = held.result
-        out = {"seeds": r.get("seeds"), "status": r["status"],
+        out = {"seeds": r.get("seeds"), "status": r["status"], "members": r.get("members"),
                **{k: r.get(k) for k in ("peak_load_kN", "peak_displacement_mm",
                                         "peak_load_se_kN", "peak_displacement_se_mm",
                                         "valid_fraction")},
@@ -561,6 +636,21 @@ class Calibration:
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
             abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in self.responses))
         return out
+
+
+def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float) -> dict:
+    """The machine compliance C (mm/kN) at which the crosshead's mean reading at the peak,
+    mean(d_i + C F_i) over the ok packings, is the target: C = (d_t - mean d) / mean F. Its
+    standard error is a ratio estimator's, sd(d_i + C F_i) / (sqrt(n) mean F) (the packings'
+    load and travel scatter together), with the target's own se / mean F in quadrature.
+    `test_result` is the splitting test's ensemble result read with C = 0."""
+    ok = [m for m in test_result["members"] if m["status"] == "ok"]
+    load = np.array([m["peak_load_kN"] for m in ok])
+    travel = np.array([m["peak_displacement_mm"] for m in ok])
+    c = (target_mm - travel.mean()) / load.mean()
+    scatter = float(np.std(travel + c * load, ddof=1) / math.sqrt(len(ok))) if len(ok) > 1 else 0
+    return {"mm_per_kN": float(c),
+            "se_mm_per_kN": math.hypot(scatter, target_se_mm) / float(load.mean())}
 
 
 def half_width_percent(result: dict, key: str) -> float:

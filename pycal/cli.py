@@ -268,7 +268,7 @@ def _estimate_folder(fit, study) -> Path:
 
 def cmd_calibrate(args) -> int:
     from .calibrate import Calibration, CalibrationStopped, runs_text
-    from .report import write_report, write_stopped
+    from .report import compliance_text, write_report, write_stopped
     from .run import run_state
     from .store import Store, state_hash
 
@@ -321,6 +321,9 @@ def cmd_calibrate(args) -> int:
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
               f"{h['error_percent']['displacement']:.1f} %; "
               f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
+        if (c := summary["compliance"])["mode"] == "fit":
+            print("machine compliance, fitted to the crosshead's displacement: "
+                  + compliance_text(c))
         hw, packs = summary["half_width_percent"], summary["packings"]
         print(f"95 % half-width of the mean load: verified +-{hw['verified']:.1f} % "
               f"({packs['verified']} packings), held out +-{hw['holdout']:.1f} % "

@@ -10,6 +10,8 @@ status is the worst test's, the valid and quasi-static fractions the lowest test
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from .ensemble import SEVERITY, run_ensembles
 from .run import check_runnable
 from .scene import scene_of, se_key
@@ -40,6 +42,22 @@ def primary(study: Study) -> tuple[str | None, Study] | None:
         if test.scene == "brazilian" and test.target is not None:
             return name, test
     return None
+
+
+def with_compliance(study: Study, name: str, compliance_mm_per_kN: float) -> Study:
+    """The study with test `name`'s machine compliance set (it is read off, not run, so the
+    same stored runs are read again with C F added to the crosshead's displacement)."""
+    def set_c(test: Study) -> Study:
+        return replace(test, loading=replace(
+            test.loading, machine_compliance_mm_per_kN=compliance_mm_per_kN))
+    return replace(study, tests=tuple((n, set_c(t) if n == name else t) for n, t in study.tests))
+
+
+def modulus_test(study: Study) -> str | None:
+    """The first test with a gauge-modulus target (what pins E_c when the crosshead's
+    displacement is taken up by a calibrated compliance)."""
+    return next((n for n, t in study.named_tests() if t.target is not None
+                 and "youngs_modulus_GPa" in t.target.values()), None)
 
 
 def check_tests(study: Study) -> None:

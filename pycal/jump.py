@@ -18,7 +18,12 @@ strip edges and its peak hardly follows the strengths (74 kN at sigma_c 200, 85 
   bracketed: the next s is the secant between the bracket's ends when their slope obeys the
   law's band, and the log-midpoint (bisection) when it does not, so a flat response cannot
   send the step away;
-- E_c then follows from the displacement law at the new strength scale.
+- E_c then follows from the displacement law at the new strength scale;
+- once the bracket is narrower than 5 % in strength the jump ends: the sweep takes over.
+
+When the machine's compliance is calibrated (`calibration.compliance: fit`), a crosshead's
+displacement says nothing of E_c (C F takes up what the specimen does not), so the jump's second
+aim is a compression test's gauge modulus instead, on MODULUS_LAW: E ~ E_c.
 """
 
 from __future__ import annotations
@@ -31,6 +36,9 @@ import numpy as np
 
 # d(log F, log d) / d(log s, log e): F ~ strength, d ~ strength / E_c
 PHYSICS = np.array([[1.0, 0.0], [1.0, -1.0]])
+# d(log F, log E) / d(log s, log e) with a gauge modulus E as the second aim: every stiffness of
+# the model is E_c times its geometry, so E ~ E_c and does not see the strengths
+MODULUS_LAW = np.array([[1.0, 0.0], [0.0, 1.0]])
 # a learned entry stays within +- SLOPE_BAND of the law's: the laws hold to within about 0.3
 # on bonded discs (benchmarks/jump_laws.py); past 0.5 a run speaks of another failure mode
 SLOPE_BAND = 0.5
@@ -42,11 +50,12 @@ MAX_RUNS = 8               # the run at X0 and at most seven rescaled runs (C35:
 
 @dataclass(frozen=True)
 class Probe:
-    """One jump run on log scales against X0: u = (log s, log e), w = (log F, log d)."""
+    """One jump run on log scales against X0: u = (log s, log e), w = (log F, log q), q the
+    second aim (the displacement at peak, or a gauge modulus)."""
     log_s: float
     log_e: float
     log_load: float
-    log_disp: float
+    log_second: float
     teaches: bool          # a valid, quasi-static test: it may correct the laws
     censored: bool = False  # no peak before the displacement limit: its load is a lower bound
 
@@ -56,15 +65,16 @@ class Probe:
 
     @property
     def w(self) -> np.ndarray:
-        return np.array([self.log_load, self.log_disp])
+        return np.array([self.log_load, self.log_second])
 
 
-def clamp_to_physics(jacobian: np.ndarray) -> np.ndarray:
+def clamp_to_physics(jacobian: np.ndarray, law: np.ndarray = PHYSICS) -> np.ndarray:
     """Each entry within SLOPE_BAND of the physics law's."""
-    return np.clip(jacobian, PHYSICS - SLOPE_BAND, PHYSICS + SLOPE_BAND)
+    return np.clip(jacobian, law - SLOPE_BAND, law + SLOPE_BAND)
 
 
-def update(jacobian: np.ndarray, before: Probe, after: Probe) -> np.ndarray:
+def update(jacobian: np.ndarray, before: Probe, after: Probe, law: np.ndarray = PHYSICS
+           ) -> np.ndarray:
     """Broyden's update from two runs, taught only by a run that is a valid quasi-static test
     (and from one), then held within the physics band."""
     if not (before.teaches and after.teaches):
@@ -72,9 +82,9 @@ def update(jacobian: np.ndarray, before: Probe, after: Probe) -> np.ndarray:
     du, dw = after.u - before.u, after.w - before.w
     if du @ du <= 1e-12:
         return jacobian
-    updated = clamp_to_physics(jacobian + np.outer(dw - jacobian @ du, du) / (du @ du))
+    updated = clamp_to_physics(jacobian + np.outer(dw - jacobian @ du, du) / (du @ du), law)
     # the band admits a nearly singular corner (load and displacement slopes alike): the laws'
-    # determinant is -1; below a quarter of it a step would be ill-posed
+    # determinant is -1 (MODULUS_LAW's 1); below a quarter of it a step would be ill-posed
     return updated if abs(np.linalg.det(updated)) >= 0.25 else jacobian
 
 
@@ -129,9 +139,9 @@ def next_step(probes: list[Probe], jacobian: np.ndarray, target: tuple[float, fl
         miss = np.asarray(target) - current.w
         log_s = current.log_s + float(np.linalg.solve(jacobian, miss)[0])
     log_s = current.log_s + limit(log_s - current.log_s, factor)
-    # E_c from the displacement law at that strength, from the current run
+    # E_c from the second law at that strength, from the current run
     ds = log_s - current.log_s
-    de = (target[1] - current.log_disp - jacobian[1, 0] * ds) / jacobian[1, 1]
+    de = (target[1] - current.log_second - jacobian[1, 0] * ds) / jacobian[1, 1]
     return log_s, current.log_e + limit(de, factor)
 
 
@@ -139,23 +149,25 @@ def best(probes: list[Probe], target: tuple[float, float]) -> int:
     """The index of the run nearest the target (its worse log error)."""
     return min(range(len(probes)),
                key=lambda k: max(abs(probes[k].log_load - target[0]),
-                                 abs(probes[k].log_disp - target[1])))
+                                 abs(probes[k].log_second - target[1])))
 
 
 def search(evaluate: Callable[[float, float], Probe | None], start: Probe,
-           target: tuple[float, float]) -> list[Probe]:
+           target: tuple[float, float], law: np.ndarray = PHYSICS) -> list[Probe]:
     """The jump: from the run at X0 (`start`), runs `evaluate(log s, log e)` (a Probe, or None
-    when the run failed) until the best run's errors are both below GOOD_ENOUGH or MAX_RUNS
-    are run. A failed run (C35 at sigma_c 67, E_c 3.4 lost a disc after its peak) is retried
-    once at the log-midpoint of the step; a second failure in a row ends the jump. Returns
-    every run that gave a probe, in order (`best` picks the centre)."""
+    when the run failed) until the best run's errors are both below GOOD_ENOUGH, the strength
+    bracket is narrower than GOOD_ENOUGH, or MAX_RUNS are run. A failed run (C35 at sigma_c
+    67, E_c 3.4 lost a disc after its peak) is retried once at the log-midpoint of the step; a
+    second failure in a row ends the jump. Returns every run that gave a probe, in order
+    (`best` picks the centre). `law`: PHYSICS, or MODULUS_LAW when the second aim is a gauge
+    modulus."""
     probes = [start]
-    jacobian = PHYSICS.copy()
+    jacobian = law.copy()
     good = math.log1p(GOOD_ENOUGH)
     runs, failed = 1, None
     while runs < MAX_RUNS:
         k = best(probes, target)
-        if max(abs(probes[k].log_load - target[0]), abs(probes[k].log_disp - target[1])) < good:
+        if max(abs(probes[k].log_load - target[0]), abs(probes[k].log_second - target[1])) < good:
             break
         if failed is None:
             u = next_step(probes, jacobian, target)
@@ -170,5 +182,11 @@ def search(evaluate: Callable[[float, float], Probe | None], start: Probe,
             continue
         failed = None
         probes.append(probe)
-        jacobian = update(jacobian, probes[-2], probes[-1])
+        jacobian = update(jacobian, probes[-2], probes[-1], law)
+        pair = bracket(probes, target[0])
+        if pair is not None and pair[1].log_s - pair[0].log_s < good:
+            # the strength is settled to the stop rule's 5 %: runs inside a narrower bracket
+            # chase a packing's scatter (the small disc's load moved 19 % with E_c alone at
+            # one strength) or a cliff, not the strength
+            break
     return probes

@@ -297,6 +297,13 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "Intervals propagate the ensemble's and the target's standard errors and the "
               "slopes' errors through the fitted model; a parameter outside the pinned "
               "directions has no interval.", ""]
+    if summary["compliance"]["mode"] == "fit":
+        lines += [f"**Machine compliance** (`calibration.compliance: fit`): "
+                  f"{compliance_text(summary['compliance'])}. The crosshead's displacement at "
+                  "the peak is the platens' travel plus C F, so the verified mean meets its "
+                  "target by construction; the held-out packings, read with the same C, are "
+                  "the check. The interval is the verified ensemble's scatter and the "
+                  "target's; it does not carry the other parameters' uncertainty.", ""]
     lines += _pinning_lines(summary) + _tests_lines(summary)
     ws = summary.get("with_stiffness")
     if ws:
@@ -408,6 +415,13 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
                                                              "valid_fraction", "run_dir")}}
                    for s in cal.history], fh, indent=2)
     return folder / "report.md"
+
+
+def compliance_text(compliance: dict) -> str:
+    """'C = 0.0194 [0.0190, 0.0198] mm/kN' (a fitted compliance with its 95 % interval)."""
+    iv = compliance.get("interval")
+    return (f"C = {compliance['mm_per_kN']:.4g}"
+            + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "") + " mm/kN")
 
 
 def _pinning_lines(summary: dict) -> list[str]:

@@ -23,6 +23,7 @@ PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
 PARAMETER_DEFAULTS = {"beta": 1.0}
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
 SCENES = ("brazilian", "compression")      # the lab tests pycal simulates (scene.py)
+COMPLIANCE_MODES = ("given", "fit")
 DESIGNS = ("paper", "cheap")               # calibration.design: the sweep's state points
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
@@ -223,6 +224,11 @@ class Calibration:
                       "+-D; a slope counts at |t| >= 2)", "", choices=DESIGNS)
     local_slopes: bool = key(False, "the intervals from a last sweep round the estimate itself "
                              "(half the steps)", "", boolean=True)
+    compliance: str = key("given", "given: the splitting test's "
+                          "loading.machine_compliance_mm_per_kN as written; fit: calibrated, so "
+                          "the crosshead's displacement at peak is met (needs target."
+                          "displacement: platens and a compression test's youngs_modulus_GPa)",
+                          "", choices=COMPLIANCE_MODES)
 
 
 @dataclass(frozen=True)

@@ -62,7 +62,7 @@ def _step_factors(probes) -> list[float]:
 
 def _errors(probe) -> tuple[float, float]:
     return (abs(math.exp(probe.log_load) / TARGET_KN - 1),
-            abs(math.exp(probe.log_disp) / TARGET_MM - 1))
+            abs(math.exp(probe.log_second) / TARGET_MM - 1))
 
 
 def test_on_the_laws_it_lands_in_the_runs_the_step_limit_allows():
@@ -95,9 +95,10 @@ def test_a_saturating_load_neither_runs_away_nor_stalls(teaches):
 def test_a_cliff_is_bracketed_and_bisected_in_log_space():
     """Once runs lie on both sides of the target load (s 0.81 at 30 kN, 0.729 at 5 kN), each
     next strength is the log-midpoint of the bracket (their secant slope, 17, is no law), so the
-    bracket's width halves with every run and no run leaves it."""
+    bracket's width halves with every run and no run leaves it; the jump ends once the bracket
+    is narrower than 5 % (0.105 -> 0.053 -> 0.026 in log s: six runs, not the budget's 8)."""
     probes = _search(cliff, teaches=False)     # the laws as they are: exact numbers below
-    assert len(probes) == 8             # the run budget: 8
+    assert len(probes) == 6
     assert [math.exp(p.log_s) for p in probes[:4]] == pytest.approx([1, 0.9, 0.81, 0.729],
                                                                      rel=1e-12)
     lo, hi = math.log(0.729), math.log(0.81)
@@ -108,7 +109,8 @@ def test_a_cliff_is_bracketed_and_bisected_in_log_space():
         else:
             hi = p.log_s
     assert lo < math.log(CLIFF_AT) < hi
-    assert hi - lo == pytest.approx(math.log(0.81 / 0.729) / 2 ** (8 - 4), rel=1e-9)
+    assert hi - lo == pytest.approx(math.log(0.81 / 0.729) / 2 ** (6 - 4), rel=1e-9)
+    assert hi - lo < math.log(1.05) < 2 * (hi - lo)
 
 
 def test_runs_that_contradict_the_laws_do_not_overrule_them():
@@ -153,3 +155,42 @@ def test_an_update_that_leaves_the_laws_nearly_singular_is_refused(d_log_disp, a
     r = d_log_disp
     assert np.allclose(out, [[0.5, -0.5], [1 + r / 2, -1 + r / 2]]) is accepted
     assert np.array_equal(out, jump.PHYSICS) is not accepted
+
+
+
+TARGET_GPA, E_UP = 31.5, 10 / 3     # the modulus target needs E_c 10/3 times X0's
+
+
+def modulus_response(s: float, e: float) -> tuple[float, float]:
+    """The splitting load follows the strengths, a gauge modulus E_c alone: the target at
+    s = S_TRUE, e = E_UP."""
+    return TARGET_KN * s / S_TRUE, TARGET_GPA * e / E_UP
+
+
+def test_with_a_gauge_modulus_as_the_second_aim_the_modulus_law_lands_in_three_runs():
+    """calibration.compliance: fit aims the load and a compression test's modulus, whose law is
+    E ~ E_c (MODULUS_LAW = identity). From X0 = (1, 1): s must fall 20x and e rise 3.33x; the
+    first step is cut at 10x (s) and takes e exactly, the second reaches s: three runs. On the
+    displacement law (d ~ s / e) the same first run would lower E_c."""
+    aim = (math.log(TARGET_KN), math.log(TARGET_GPA))
+
+    def probe(log_s, log_e):
+        load, modulus = modulus_response(math.exp(log_s), math.exp(log_e))
+        return jump.Probe(log_s, log_e, math.log(load), math.log(modulus), teaches=True)
+
+    probes = jump.search(probe, probe(0.0, 0.0), aim, law=jump.MODULUS_LAW)
+    assert len(probes) == 3
+    assert math.exp(probes[1].log_e) == pytest.approx(E_UP, rel=1e-9)
+    assert math.exp(probes[-1].log_s) == pytest.approx(S_TRUE, rel=1e-9)
+    assert math.exp(probes[-1].log_e) == pytest.approx(E_UP, rel=1e-9)
+    wrong = jump.search(probe, probe(0.0, 0.0), aim)     # the displacement law, misapplied
+    assert math.exp(wrong[1].log_e) < 1.0
+
+
+def test_a_load_that_never_reaches_the_target_stops_at_the_run_budget():
+    """80 kN whatever the strength: no run lies below 27 kN, so no bracket forms and the load
+    law marches s down by 27/80 a run (inside the 3x limit) until the budget: the run at X0
+    and seven more."""
+    probes = _search(lambda s, e: (80.0, _law_disp(s, e)), teaches=False)
+    assert len(probes) == 8
+    assert math.exp(probes[-1].log_s) == pytest.approx((27 / 80) ** 7, rel=1e-9)
