@@ -1,31 +1,52 @@
-# The paper's C35 with two tests of the same mix, calibrated jointly (docs/index.md "Joint
-# calibration"): the Brazilian splitting test of decks/c35 (ASTM strips, ISRM jaws; the paper's
-# target) and a uniaxial compression test of decks/c35-compression (50 x 100 mm between flat
-# platens). The compression targets are GB 50010-2010's values for C35: the characteristic
-# axial compressive strength f_ck = 23.4 MPa (Table 4.1.3), the elastic modulus
-# E_c = 3.15e4 N/mm^2 (Table 4.1.5) and Poisson's ratio 0.2 (clause 4.1.8). A code's values,
-# not one mix's measurements: no scatter is given, so the targets carry none.
-# tau_c starts at 3 sigma_c, where it matters in compression; the paper's
-# "tau_c - sigma_c >= 100" (its uniqueness device) is dropped: the compression test pins it.
+# One consistent C35 in two tests, calibrated jointly (docs/tutorial.md "The C35 example with two
+# tests"): the paper's Brazilian splitting test and a uniaxial compression test of the same mix.
+#
+# Splitting: the paper's 100 x 50 mm disc, its target load 27.29 kN, and its 0.634 mm read as a
+# crosshead's travel (target.displacement: platens). A C35 disc of 31.5 GPa shortens by about
+# 0.1 mm at that load; the rest is the frame and seating, which calibration.compliance: fit
+# finds as C in d = platens' travel + C F. ISRM curved jaws without packing strips: ASTM
+# plywood strips alone take up 0.9-1.9 mm of travel at that load (their 0.27 GPa against
+# 31.5), more than the crosshead read, so no compliance could be positive.
+#
+# Compression (50 x 100 mm between flat platens):
+# - modulus 31.5 GPa (GB 50010-2010 Table 4.1.5, E_c of C35) and Poisson's ratio 0.2 (4.1.8);
+# - compressive strength 41.7 MPa, the mean that goes with this splitting strength by
+#   EN 1992-1-1 (Table 3.1 and 3.1.2(8)): f_ct,sp = 2 F / (pi D t) = 3.47 MPa, f_ctm = 0.9 f_ct,sp
+#   = 3.13 MPa = 0.30 f_ck^(2/3), so f_ck = 33.7 MPa and f_cm = f_ck + 8 = 41.7 MPa. A mean,
+#   since the splitting load is one; UCS / splitting strength = 12.
+#
+# The model (docs/model.md "The moment factor"): at beta 1, the paper's bond, UCS over splitting
+# strength stays at 5-6 whatever tau_c does; concrete's 8-12 lives at beta 0.25 and below with
+# tau_c / sigma_c of 5 and more, so beta is fixed at 0.25 (the map's highest concrete-like value:
+# the UCS scatters less there than at 0.1) and tau_c is free, pinned by the compressive strength.
+# The paper's "tau_c - sigma_c >= 100" (its uniqueness device) is dropped: the UCS pins tau_c.
+# X0 is what a user would guess: E_c the gauge modulus, tau_c 7 sigma_c, sigma_c twice the
+# splitting strength; the jump finds the scale (the load and the modulus).
 name: c35-joint
 numerics:
-  timestep_factor: 0.5
+  # 0.6 of the stiffest mode's limit, as decks/c35 (benchmarks/cuts.py: -0.02 % on the mean load)
+  timestep_factor: 0.6
 initial:
-  E_c: 2.6
-  kn_ks: 1.5
+  E_c: 31.5
+  kn_ks: 2.0
   mu: 1.24
-  sigma_c: 10.0
-  tau_c: 30.0
+  sigma_c: 7.0
+  tau_c: 49.0
+  beta: 0.25
 steps:
-  E_c: 0.5
-  kn_ks: 0.4
-  sigma_c: 1.0
-  tau_c: 7.0
+  E_c: 3.0
+  kn_ks: 0.3
+  sigma_c: 0.7
+  tau_c: 5.0
+fixed:
+  mu: 1.24
+  beta: 0.25
 calibration:
-  holdout: 4
+  compliance: fit            # C from the crosshead's 0.634 mm (the modulus pins E_c)
   design: cheap              # X0 +- D: 9 state points on 8 packings (4 a test)
-  iterations: 0              # GB 50010's modulus is out of this model's reach (README), so no
-                             # iteration converges; each costs a resweep (5 min): inside 15 min
+  verify_packings: 8         # the estimate on 8 packings of each test ...
+  holdout: 8                 # ... and 8 fresh ones of each, never used above
+  iterations: 2
 tests:
   splitting:
     scene: brazilian
@@ -42,11 +63,10 @@ tests:
       platens: jaws
       jaw_radius_ratio: 1.5
       drop_fraction: 0.3
-      strip: {thickness_mm: 3.2, width_mm: 25, modulus_GPa: 0.27}
     target:
       peak_load_kN: 27.29
       peak_displacement_mm: 0.634
-      displacement: specimen
+      displacement: platens
   compression:
     scene: compression
     specimen:
@@ -62,6 +82,6 @@ tests:
     loading:
       drop_fraction: 0.3
     target:
-      peak_stress_MPa: 23.4
+      peak_stress_MPa: 41.7
       youngs_modulus_GPa: 31.5
       poisson_ratio: 0.2
