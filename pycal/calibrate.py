@@ -359,6 +359,9 @@ class Calibration:
                 self.notes.append(f"a jump run ended {nxt.result['status']} "
                                   f"({nxt.result.get('reason', '')})")
                 return None
+            if any(nxt.result.get(k) is None for k in self.jump_keys):
+                self.notes.append(f"a jump run read no {' or '.join(self.jump_keys)}")
+                return None
             steps.append(nxt)
             return self._probe(nxt, log_s, log_e)
 
@@ -419,9 +422,13 @@ class Calibration:
                                 jump_only=bool(study.tests))
             # a run with no peak before the displacement limit still bounds the peak from
             # below: the jump can start from it
-            if current.result["status"] not in ("ok", "no_peak"):
+            if current.result["status"] not in ("ok", "no_peak") or any(
+                    current.result.get(k) is None for k in self.jump_keys):
                 raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
-                                         f"{current.result['status']}: "
+                                         f"{current.result['status']} "
+                                         f"({', '.join(self.jump_keys)}: "
+                                         + ", ".join(str(current.result.get(k))
+                                                     for k in self.jump_keys) + "): "
                                          f"{current.result.get('reason', '')}")
             self.phase = "the physics jump"
             current = self._jump(current)

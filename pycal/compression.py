@@ -5,7 +5,7 @@ The room of the uniaxial compression test (`scene: compression`): its deck (from
 particles, the bond and contact mapping, the numerics, the store and the ensembles with the
 Brazilian test (`run.py` drives both through `scene.py`).
 
-What a lab reads off it, at the maximum load:
+What a lab reads off it, at the maximum load before the specimen splits open (`peak_index`):
 - `peak_stress_MPa`: the unconfined compressive strength, load over the specimen's section W t;
 - `axial_strain_at_peak`: the platens' travel over the specimen's height (a lab's LVDT across
   the platens; the gauges below are taken apart by the failure at the peak itself: on the
@@ -67,6 +67,13 @@ SIDE_DEPTH_OVER_RMAX = 2.0    # lateral gauge: discs within 2 r_max of a side ..
 SIDE_HALF_HEIGHT_RATIO = 1 / 6  # ... in the middle third of the height
 BOX_MARGIN_OVER_HEIGHT = 1.0  # the box reaches H beyond the sides and the platens: fragments fly
 MODULUS_AT = 0.5              # the secant modulus and Poisson's ratio at half the peak stress
+# once the lateral gauge reads more than SPLIT_POISSON times the axial one (an intact solid stays
+# below 0.5) the middle of the specimen has split open; what carries load after that is columns
+# between the platens, which in 2D can load on far past the split: 19 of 47 runs of the moment
+# map did, to 1.04-2.3 times the load at the split (a C35 rectangle at beta 0.25: split at
+# 90 kN, then 253 kN). The ratio jumps from below 0.3 to above 1 within a few samples, so the
+# exact bound between 0.5 and 1 hardly matters. The peak is the maximum before that sample.
+SPLIT_POISSON = 1.0
 
 # validity: a valid test fails through the specimen, not by crushing at a platen end
 END_ZONE_RATIO = 0.1          # the end zones: within 0.1 H of either platen (0.2 H of 1.0 H)
@@ -167,10 +174,21 @@ def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     return ctx
 
 
+def peak_index(curve: np.ndarray) -> int:
+    """The sample of the compressive strength: the maximum load up to the first sample (after
+    the first EARLY_SAMPLES, whose strains are zeros) where the lateral gauge's strain exceeds
+    SPLIT_POISSON times the axial one, or of the whole curve if it never does."""
+    k = np.arange(len(curve))
+    opened = np.flatnonzero((curve[:, 6] > SPLIT_POISSON * curve[:, 5]) & (k >= EARLY_SAMPLES))
+    end = int(opened[0]) if len(opened) else len(curve) - 1
+    return int(np.argmax(curve[: end + 1, 1]))
+
+
 def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT) -> dict:
     """The secant modulus (GPa) and Poisson's ratio where the rising curve first reaches `at`
-    of its maximum load, interpolated between samples (curve columns as CURVE_COLUMNS)."""
-    peak = int(np.argmax(curve[:, 1]))
+    of its peak load (`peak_index`), interpolated between samples (curve columns as
+    CURVE_COLUMNS)."""
+    peak = peak_index(curve)
     level = at * curve[peak, 1]
     above = np.flatnonzero(curve[: peak + 1, 1] >= level)
     if not len(above) or above[0] == 0:
@@ -227,7 +245,7 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
              "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
         return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
-    peak = int(np.argmax(curve[:, 1]))
+    peak = peak_index(curve)
     steady = steadiness(curve, peak)
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),

@@ -35,10 +35,18 @@ def result(study, store):
     return run_study(study, store)
 
 
+def _peak(curve: np.ndarray) -> int:
+    """The largest load before the lateral gauge first reads more than the axial one (from
+    sample 10 on), from the curve alone."""
+    opened = [k for k in range(10, len(curve)) if curve[k, 6] > curve[k, 5]]
+    end = opened[0] if opened else len(curve) - 1
+    return int(np.argmax(curve[: end + 1, 1]))
+
+
 def _rising_at(curve: np.ndarray, fraction: float, column: int) -> float:
-    """Column `column` where the load first reaches `fraction` of its maximum (linear between
+    """Column `column` where the load first reaches `fraction` of its peak (linear between
     the two samples around it), from the curve alone."""
-    peak = int(np.argmax(curve[:, 1]))
+    peak = _peak(curve)
     k = int(np.flatnonzero(curve[: peak + 1, 1] >= fraction * curve[peak, 1])[0])
     f = (fraction * curve[peak, 1] - curve[k - 1, 1]) / (curve[k, 1] - curve[k - 1, 1])
     return curve[k - 1, column] + f * (curve[k, column] - curve[k - 1, column])
@@ -51,8 +59,9 @@ def test_a_compression_run_reports_what_its_curve_and_packing_say(study, result,
     packing = load_packing(study.specimen, store.root)
     width_m = float(np.ptp(np.r_[packing.x_m[:, 0] + packing.r_m, packing.x_m[:, 0] - packing.r_m]))
     section_m2 = width_m * study.specimen.thickness_mm * 1e-3
-    peak = int(np.argmax(curve[:, 1]))
-    # the UCS is the largest load over the section W t; curve.csv keeps 8 significant digits,
+    peak = _peak(curve)
+    # the UCS is the largest load (before the split) over the section W t; curve.csv keeps 8
+    # significant digits,
     # hence the 1e-7 (and 1e-6 where two rounded samples are interpolated)
     assert result["peak_stress_MPa"] == pytest.approx(curve[peak, 1] * 1e3 / section_m2 / 1e6,
                                                       rel=1e-7)
@@ -226,3 +235,22 @@ def test_a_compression_study_loads_at_160_transit_times_unless_it_says(tmp_path)
     path.write_text(text.replace("  drop_fraction: 0.3",
                                  "  drop_fraction: 0.3\n  transit_times: 80"))
     assert load_study(path).loading.transit_times == 80.0
+
+
+def test_the_strength_is_the_peak_before_the_specimen_splits_open():
+    """Constructed: the load rises to 40 kN at sample 40, falls to 35 at 45 and the columns
+    re-load to 80 kN at 99. The lateral gauge reads 0.2 of the axial one, 0.9 at sample 20 (a
+    blip), 1.1 from sample 42 and 50 from sample 70 on. With the bound 1 the peak is sample
+    40's 40 kN; a bound of 0.8 would cut at the blip (20 kN), one of 1.2 at sample 70 (55.8
+    kN), and no rule would read the columns' 80 kN. A ratio above 1 in the first 10 samples
+    (strains of zero) cuts nothing."""
+    k = np.arange(100, dtype=float)
+    load = np.where(k <= 40, k, np.where(k <= 45, 40 - (k - 40), 35 + 45 * (k - 45) / 54))
+    axial = 1e-3 * (k + 1) / 40
+    ratio = np.full(100, 0.2)
+    ratio[:5], ratio[20], ratio[42:], ratio[70:] = 3.0, 0.9, 1.1, 50.0
+    curve = np.zeros((100, 7))
+    curve[:, 1], curve[:, 5], curve[:, 6] = load, axial, ratio * axial
+    assert compression.peak_index(curve) == 40
+    curve[:, 6] = 0.2 * axial             # never split: the whole curve's maximum
+    assert compression.peak_index(curve) == 99

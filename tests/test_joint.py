@@ -4,13 +4,16 @@ twin experiments (Brazilian alone against Brazilian plus compression), with the 
 from __future__ import annotations
 
 import copy
+import csv
 import json
+from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 from pycal import joint
-from pycal.calibrate import Calibration
+from pycal.calibrate import Calibration, fitted_compliance
 from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
@@ -213,3 +216,91 @@ def test_the_one_test_commands_refuse_a_study_with_tests(tmp_path, store_root, c
     assert proc.returncode == 2, proc.stderr
     line = proc.stderr.strip()
     assert len(line.splitlines()) == 1 and "tests" in line and "pycal calibrate" in line, line
+
+
+# ---- the machine's compliance, calibrated (calibration.compliance: fit) -------------------
+
+def test_the_fitted_compliance_meets_the_crosshead_mean_and_has_a_ratio_estimator_se():
+    """Constructed packings: F = 20, 30 kN at 0.3, 0.5 mm of platen travel; the crosshead read
+    0.9 mm. C = (0.9 - 0.4) / 25 = 0.02 mm/kN; the readings d + C F are 0.7 and 1.1 mm (their
+    mean is the target), sd 0.2828, se 0.2 mm, so se(C) = 0.2 / 25 = 0.008; with the target's
+    own se 0.15 mm in quadrature, hypot(0.2, 0.15) / 25 = 0.01. A failed packing is left out."""
+    members = [{"status": "ok", "peak_load_kN": 20.0, "peak_displacement_mm": 0.3},
+               {"status": "ok", "peak_load_kN": 30.0, "peak_displacement_mm": 0.5},
+               {"status": "failed", "peak_load_kN": None, "peak_displacement_mm": None}]
+    c = fitted_compliance({"members": members}, 0.9, 0.0)
+    assert c["mm_per_kN"] == pytest.approx(0.02, rel=1e-12)
+    assert c["se_mm_per_kN"] == pytest.approx(0.008, rel=1e-12)
+    assert fitted_compliance({"members": members}, 0.9, 0.15)["se_mm_per_kN"] == pytest.approx(
+        0.01, rel=1e-12)
+
+
+COMPLIANT = _mutated(lambda r: (
+    r.update(steps={"E_c": 1.0, "sigma_c": 3.0},
+             calibration={"compliance": "fit", "design": "cheap", "iterations": 1}),
+    r["tests"]["split"]["specimen"].update(ensemble=2),
+    r["tests"]["split"]["target"].update(peak_displacement_mm=0.5, displacement="platens"),
+    # the small rectangle rings at 160 transit times on one of two packings near E_c 11
+    r["tests"]["press"].update(specimen={**RECT["specimen"], "ensemble": 2},
+                               loading={"transit_times": 320},
+                               target={"youngs_modulus_GPa": 10.0})))
+
+BAD_FIT = {
+    "a specimen displacement": (
+        lambda r: r["tests"]["split"]["target"].update(displacement="specimen"), "platens"),
+    "a given compliance too": (
+        lambda r: r["tests"]["split"]["loading"].update(machine_compliance_mm_per_kN=0.01),
+        "one or the other"),
+    "no modulus target": (
+        lambda r: r["tests"]["press"].update(target={"peak_stress_MPa": 30.0}),
+        "youngs_modulus_GPa"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_FIT), ids=list(BAD_FIT))
+def test_a_compliance_fit_without_what_it_needs_is_refused_before_any_run(tmp_path, store_root,
+                                                                         case):
+    raw = copy.deepcopy(COMPLIANT)
+    BAD_FIT[case][0](raw)
+    path = _write(tmp_path, raw)
+    proc = pycal("calibrate", path)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and str(path) in line, line
+    assert "calibration.compliance" in line and BAD_FIT[case][1] in line, line
+    assert not list(store_root.glob("*/result.json"))      # nothing was run
+
+
+def _peak_travel(run_dir: str) -> tuple[float, float]:
+    """(load kN, platen travel mm) at the peak of a run's curve.csv, read by column name."""
+    with open(Path(run_dir) / "curve.csv") as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    col = {name: k for k, name in enumerate(rows[0])}
+    peak = int(np.argmax(data[:, col["load_kN"]]))
+    return data[peak, col["load_kN"]], data[peak, col["displacement_mm"]]
+
+
+def test_a_calibrated_compliance_is_the_crosshead_reading_recomputed_from_the_curves(
+        tmp_path, store_root):
+    """The small pair with its crosshead reading 0.5 mm at the peak and a modulus target: the
+    C it reports is (0.5 - mean travel) / mean F of its verified packings' curve.csv, and the
+    held-out packings' displacement is their own travel plus that C F (8 digits in the CSV:
+    1e-6 relative)."""
+    proc = pycal("calibrate", _write(tmp_path, COMPLIANT), "--json", "--workers", "2")
+    assert proc.returncode in (0, 1), proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    verified = [m for m in out["verified"]["members"] if m["test"] == "split"]
+    load, travel = np.array([_peak_travel(m["run_dir"]) for m in verified]).T
+    c = (0.5 - travel.mean()) / load.mean()
+    assert out["compliance"]["mode"] == "fit" and c > 0
+    assert out["compliance"]["mm_per_kN"] == pytest.approx(c, rel=1e-6)
+    lo, hi = out["compliance"]["interval"]
+    assert lo < c < hi
+    held = [m for m in out["holdout"]["members"] if m["test"] == "split"]
+    hload, htravel = np.array([_peak_travel(m["run_dir"]) for m in held]).T
+    row = out["tests"]["split"]["quantities"]["peak_displacement_mm"]
+    assert row["holdout"] == pytest.approx(float(np.mean(htravel + c * hload)), rel=1e-6)
+    assert row["verified"] == pytest.approx(0.5, rel=1e-6)     # met by C, by construction
+    assert "machine compliance, fitted" in pycal(
+        "calibrate", _write(tmp_path, COMPLIANT)).stdout
