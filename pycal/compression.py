@@ -174,21 +174,26 @@ def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     return ctx
 
 
-def peak_index(curve: np.ndarray) -> int:
-    """The sample of the compressive strength: the maximum load up to the first sample (after
-    the first EARLY_SAMPLES, whose strains are zeros) where the lateral gauge's strain exceeds
-    SPLIT_POISSON times the axial one, or of the whole curve if it never does."""
+def peak_index(curve: np.ndarray, from_mm: float = 0.0) -> int:
+    """The sample of the compressive strength: the maximum load up to the first sample where
+    the lateral gauge's strain exceeds SPLIT_POISSON times the axial one, or of the whole curve
+    if it never does. Only samples past `from_mm` of platen travel count (a quarter of the
+    expected peak's, as for the drop: before, the platens bear on a few discs and the gauges
+    read noise about zero; seen: a 0.6 MPa "peak" of a 52 MPa specimen), and never the first
+    EARLY_SAMPLES."""
     k = np.arange(len(curve))
-    opened = np.flatnonzero((curve[:, 6] > SPLIT_POISSON * curve[:, 5]) & (k >= EARLY_SAMPLES))
+    opened = np.flatnonzero((curve[:, 6] > SPLIT_POISSON * curve[:, 5]) & (k >= EARLY_SAMPLES)
+                            & (curve[:, 0] >= from_mm))
     end = int(opened[0]) if len(opened) else len(curve) - 1
     return int(np.argmax(curve[: end + 1, 1]))
 
 
-def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT) -> dict:
+def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT,
+                    peak: int | None = None) -> dict:
     """The secant modulus (GPa) and Poisson's ratio where the rising curve first reaches `at`
-    of its peak load (`peak_index`), interpolated between samples (curve columns as
-    CURVE_COLUMNS)."""
-    peak = peak_index(curve)
+    of its peak load (sample `peak`, default the curve's maximum), interpolated between samples
+    (curve columns as CURVE_COLUMNS)."""
+    peak = int(np.argmax(curve[:, 1])) if peak is None else peak
     level = at * curve[peak, 1]
     above = np.flatnonzero(curve[: peak + 1, 1] >= level)
     if not len(above) or above[0] == 0:
@@ -245,13 +250,13 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
              "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
         return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
-    peak = peak_index(curve)
+    peak = peak_index(curve, STOP_AFTER_EXPECTED * expected_peak_mm(study))
     steady = steadiness(curve, peak)
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
         "peak_stress_MPa": float(curve[peak, 1] * 1e3 / section_m2 / 1e6),
         "axial_strain_at_peak": float(curve[peak, 0] * 1e-3 / height_m),
-        **elastic_figures(curve, section_m2), **steady,
+        **elastic_figures(curve, section_m2, peak=peak), **steady,
         "specimen_width_mm": width * 1e3, "specimen_height_mm": height_m * 1e3,
         **assess(curve, cracks, height_m * 1e3, status, steady["quasi_static"]),
     }

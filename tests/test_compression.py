@@ -35,18 +35,18 @@ def result(study, store):
     return run_study(study, store)
 
 
-def _peak(curve: np.ndarray) -> int:
+def _peak(curve: np.ndarray, from_mm: float) -> int:
     """The largest load before the lateral gauge first reads more than the axial one (from
-    sample 10 on), from the curve alone."""
-    opened = [k for k in range(10, len(curve)) if curve[k, 6] > curve[k, 5]]
+    sample 10 and `from_mm` of travel on), from the curve alone."""
+    opened = [k for k in range(10, len(curve)) if curve[k, 6] > curve[k, 5]
+              and curve[k, 0] >= from_mm]
     end = opened[0] if opened else len(curve) - 1
     return int(np.argmax(curve[: end + 1, 1]))
 
 
-def _rising_at(curve: np.ndarray, fraction: float, column: int) -> float:
-    """Column `column` where the load first reaches `fraction` of its peak (linear between
-    the two samples around it), from the curve alone."""
-    peak = _peak(curve)
+def _rising_at(curve: np.ndarray, peak: int, fraction: float, column: int) -> float:
+    """Column `column` where the load first reaches `fraction` of the load at sample `peak`
+    (linear between the two samples around it), from the curve alone."""
     k = int(np.flatnonzero(curve[: peak + 1, 1] >= fraction * curve[peak, 1])[0])
     f = (fraction * curve[peak, 1] - curve[k - 1, 1]) / (curve[k, 1] - curve[k - 1, 1])
     return curve[k - 1, column] + f * (curve[k, column] - curve[k - 1, column])
@@ -59,7 +59,9 @@ def test_a_compression_run_reports_what_its_curve_and_packing_say(study, result,
     packing = load_packing(study.specimen, store.root)
     width_m = float(np.ptp(np.r_[packing.x_m[:, 0] + packing.r_m, packing.x_m[:, 0] - packing.r_m]))
     section_m2 = width_m * study.specimen.thickness_mm * 1e-3
-    peak = _peak(curve)
+    # a quarter of the expected travel: 1.9 sigma_c / E_c of the height (beta 1)
+    m = study.initial
+    peak = _peak(curve, 0.25 * 1.9 * m.sigma_c / (m.E_c * 1e3) * study.specimen.height_mm)
     # the UCS is the largest load (before the split) over the section W t; curve.csv keeps 8
     # significant digits,
     # hence the 1e-7 (and 1e-6 where two rounded samples are interpolated)
@@ -70,7 +72,7 @@ def test_a_compression_run_reports_what_its_curve_and_packing_say(study, result,
     assert result["axial_strain_at_peak"] == pytest.approx(curve[peak, 0] * 1e-3 / height_m,
                                                            rel=1e-7)
     stress_half = 0.5 * curve[peak, 1] * 1e3 / section_m2
-    axial, lateral = _rising_at(curve, 0.5, 5), _rising_at(curve, 0.5, 6)
+    axial, lateral = _rising_at(curve, peak, 0.5, 5), _rising_at(curve, peak, 0.5, 6)
     assert result["youngs_modulus_GPa"] == pytest.approx(stress_half / axial / 1e9, rel=1e-6)
     assert result["poisson_ratio"] == pytest.approx(lateral / axial, rel=1e-6)
     # a bonded disc packing is softer than its lattice: the modulus lies between the random
@@ -78,7 +80,7 @@ def test_a_compression_run_reports_what_its_curve_and_packing_say(study, result,
     assert 0.5 * study.initial.E_c < result["youngs_modulus_GPa"] < math.sqrt(3) * study.initial.E_c
     # the specimen's own gauge at half the peak reads less than the platens' travel over the
     # height there, which also holds the platen contacts' overlap
-    assert axial < _rising_at(curve, 0.5, 0) * 1e-3 / height_m
+    assert axial < _rising_at(curve, peak, 0.5, 0) * 1e-3 / height_m
     cracks = np.loadtxt(f"{result['run_dir']}/cracks.csv", delimiter=",", skiprows=1, ndmin=2)
     assert result["broken_tensile"] + result["broken_shear"] == len(cracks)
 
@@ -243,14 +245,15 @@ def test_the_strength_is_the_peak_before_the_specimen_splits_open():
     blip), 1.1 from sample 42 and 50 from sample 70 on. With the bound 1 the peak is sample
     40's 40 kN; a bound of 0.8 would cut at the blip (20 kN), one of 1.2 at sample 70 (55.8
     kN), and no rule would read the columns' 80 kN. A ratio above 1 in the first 10 samples
-    (strains of zero) cuts nothing."""
+    (strains of zero) cuts nothing, nor one before `from_mm` of travel."""
     k = np.arange(100, dtype=float)
     load = np.where(k <= 40, k, np.where(k <= 45, 40 - (k - 40), 35 + 45 * (k - 45) / 54))
     axial = 1e-3 * (k + 1) / 40
     ratio = np.full(100, 0.2)
     ratio[:5], ratio[20], ratio[42:], ratio[70:] = 3.0, 0.9, 1.1, 50.0
     curve = np.zeros((100, 7))
-    curve[:, 1], curve[:, 5], curve[:, 6] = load, axial, ratio * axial
+    curve[:, 0], curve[:, 1], curve[:, 5], curve[:, 6] = 0.01 * k, load, axial, ratio * axial
     assert compression.peak_index(curve) == 40
+    assert compression.peak_index(curve, from_mm=0.25) == 40     # the blip at 0.2 mm is early
     curve[:, 6] = 0.2 * axial             # never split: the whole curve's maximum
     assert compression.peak_index(curve) == 99
