@@ -72,7 +72,8 @@ MODULUS_AT = 0.5              # the secant modulus and Poisson's ratio at half t
 # between the platens, which in 2D can load on far past the split: 19 of 47 runs of the moment
 # map did, to 1.04-2.3 times the load at the split (a C35 rectangle at beta 0.25: split at
 # 90 kN, then 253 kN). The ratio jumps from below 0.3 to above 1 within a few samples, so the
-# exact bound between 0.5 and 1 hardly matters. The peak is the maximum before that sample.
+# exact bound between 0.5 and 1 hardly matters. The peak is the maximum before that sample, and
+# the deck ends the run there (it cost 2-5 times the steps to load the columns on).
 SPLIT_POISSON = 1.0
 
 # validity: a valid test fails through the specimen, not by crushing at a platen end
@@ -156,6 +157,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
         "platen_mu": platen_mu(study), "density_kg_m3": study.specimen.density_kg_m3,
         "strain_law": STRAIN_LAW, "stop_after": STOP_AFTER_EXPECTED,
+        "split_poisson": SPLIT_POISSON,
         "beta_exponent": BETA_EXPONENT, "shear_cap": SHEAR_CAP,
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
@@ -174,18 +176,28 @@ def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     return ctx
 
 
-def peak_index(curve: np.ndarray, from_mm: float = 0.0) -> int:
-    """The sample of the compressive strength: the maximum load up to the first sample where
-    the lateral gauge's strain exceeds SPLIT_POISSON times the axial one, or of the whole curve
-    if it never does. Only samples past `from_mm` of platen travel count (a quarter of the
-    expected peak's, as for the drop: before, the platens bear on a few discs and the gauges
+def split_index(curve: np.ndarray, from_mm: float = 0.0) -> int | None:
+    """The first sample where the lateral gauge's strain exceeds SPLIT_POISSON times the axial
+    one (None if none does). Only samples past `from_mm` of platen travel count (a quarter of
+    the expected peak's, as for the drop: before, the platens bear on a few discs and the gauges
     read noise about zero; seen: a 0.6 MPa "peak" of a 52 MPa specimen), and never the first
     EARLY_SAMPLES."""
     k = np.arange(len(curve))
     opened = np.flatnonzero((curve[:, 6] > SPLIT_POISSON * curve[:, 5]) & (k >= EARLY_SAMPLES)
                             & (curve[:, 0] >= from_mm))
-    end = int(opened[0]) if len(opened) else len(curve) - 1
-    return int(np.argmax(curve[: end + 1, 1]))
+    return int(opened[0]) if len(opened) else None
+
+
+def split_from_mm(study: Study) -> float:
+    """The platen travel from which a split counts: a quarter of the expected peak's."""
+    return STOP_AFTER_EXPECTED * expected_peak_mm(study)
+
+
+def peak_index(curve: np.ndarray, from_mm: float = 0.0) -> int:
+    """The sample of the compressive strength: the maximum load up to the split
+    (`split_index`), or of the whole curve if it never splits."""
+    end = split_index(curve, from_mm)
+    return int(np.argmax(curve[: (len(curve) - 1 if end is None else end) + 1, 1]))
 
 
 def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT,
@@ -250,7 +262,7 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
              "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
         return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
-    peak = peak_index(curve, STOP_AFTER_EXPECTED * expected_peak_mm(study))
+    peak = peak_index(curve, split_from_mm(study))
     steady = steadiness(curve, peak)
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),

@@ -9,7 +9,8 @@ the finished curve. The peak is the maximum load before the load fell by the stu
 fraction (30 % by default: the macroscopic failure); the scene says what else a lab reads off
 it and whether the test was valid.
 
-Status: `ok` (a maximum, then the load fell by the drop fraction), `no_peak` (reached the
+Status: `ok` (a maximum, then the load fell by the drop fraction, or a compression specimen
+split open: `compression.split_index`), `no_peak` (reached the
 displacement limit first), `collapsed` (the specimen came apart before the jaws loaded it:
 strengths far too low), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
 (a LAMMPS error or a dead worker), `timeout` (past the study's wall-clock limit). Killed and
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, compression
 from .brazilian import with_displacement
 from .curve import read_curve, work_J
 from .lammps_env import lammps_info
@@ -44,7 +45,7 @@ RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy fro
 STABLE_TIMESTEP_FACTOR = 0.7
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 9
+POSTPROCESS_VERSION = 10
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",
@@ -274,6 +275,9 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
     peak = int(np.argmax(curve[:, 1]))
     if curve[-1, 1] < (1 - study.loading.drop_fraction) * curve[peak, 1] and peak > 0:
         return "ok", ""
+    if study.scene == "compression" and compression.split_index(
+            curve, compression.split_from_mm(study)) is not None:
+        return "ok", ""         # the specimen split open: its failure (the deck ends there)
     return "no_peak", (f"no drop of {study.loading.drop_fraction:.0%} below the peak before "
                        f"{facts.get('max_displacement_mm', 0):.4g} mm")
 

@@ -239,6 +239,31 @@ def test_a_compression_study_loads_at_160_transit_times_unless_it_says(tmp_path)
     assert load_study(path).loading.transit_times == 80.0
 
 
+@pytest.mark.parametrize(("beta", "ended_by"), [(1.0, "drop"), (0.25, "split")])
+def test_a_compression_run_ends_where_the_specimen_splits_open_or_its_load_has_dropped(
+        study, store, beta, ended_by):
+    """The last sample of curve.csv is the first past a quarter of the expected travel where
+    the lateral gauge reads more than the axial one, or the first where the load has fallen
+    30 % below its maximum (recomputed from the CSV's columns); nothing runs past either, and a
+    split is a failure (status ok). Measured on the small rectangle: at beta 1 its load drops
+    with the gauge intact, at beta 0.25 (expected travel x 2.8) it splits open with the load
+    still rising."""
+    m = replace(study.initial, beta=beta)
+    result = run_study(study.with_microparameters(beta=beta), store)
+    assert result["status"] == "ok", result["reason"]
+    curve = np.loadtxt(f"{result['run_dir']}/curve.csv", delimiter=",", skiprows=1)
+    gain = max(1.0, min(beta ** -0.75, 0.8 * m.tau_c / m.sigma_c))
+    quarter = 0.25 * 1.9 * m.sigma_c * gain / (m.E_c * 1e3) * study.specimen.height_mm
+    counts = (np.arange(len(curve)) >= 10) & (curve[:, 0] >= quarter)
+    split = np.flatnonzero(counts & (curve[:, 6] > curve[:, 5]))
+    dropped = np.flatnonzero(counts & (curve[:, 1] < 0.7 * np.maximum.accumulate(curve[:, 1])))
+    first = {"split": split[0] if len(split) else None,
+             "drop": dropped[0] if len(dropped) else None}
+    assert first[ended_by] == len(curve) - 1, (len(curve), first)
+    other = first["drop" if ended_by == "split" else "split"]
+    assert other is None or other == len(curve) - 1
+
+
 def test_the_strength_is_the_peak_before_the_specimen_splits_open():
     """Constructed: the load rises to 40 kN at sample 40, falls to 35 at 45 and the columns
     re-load to 80 kN at 99. The lateral gauge reads 0.2 of the axial one, 0.9 at sample 20 (a

@@ -63,6 +63,7 @@ tests:
       platens: jaws
       jaw_radius_ratio: 1.5
       drop_fraction: 0.3
+      strip: {thickness_mm: 4, width_mm: 15, modulus_GPa: 3.0}
     target:
       peak_load_kN: 27.29
       peak_displacement_mm: 0.634
