@@ -328,9 +328,9 @@ def cmd_calibrate(args) -> int:
         print(f"95 % half-width of the mean load: verified +-{hw['verified']:.1f} % "
               f"({packs['verified']} packings), held out +-{hw['holdout']:.1f} % "
               f"({packs['holdout']} packings)")
-        members, held = v.get("members") or [v], len(h.get("seeds") or [])
-        print(f"valid tests: {_count(v.get('valid_fraction'), len(members))} verified, "
-              f"{_count(h.get('valid_fraction'), held)} held out")
+        members = v.get("members") or [v]
+        print(f"valid tests: {_valid_counts(members)} verified, "
+              f"{_valid_counts(h.get('members') or [])} held out")
         if study.tests:
             for name, test in summary["tests"].items():
                 print(f"{name} ({test['scene']}): " + "; ".join(
@@ -353,10 +353,15 @@ def cmd_calibrate(args) -> int:
     return 0 if summary["converged"] else 1
 
 
-def _count(fraction, n: int) -> str:
-    from .ensemble import valid_count
-
-    return "-" if fraction is None else f"{valid_count(fraction, n)} of {n}"
+def _valid_counts(members: list[dict]) -> str:
+    """'7 of 8', or per test in a study with tests: 'splitting 7 of 8, compression 8 of 8'."""
+    if not members:
+        return "-"
+    tests = list(dict.fromkeys(m.get("test") for m in members))
+    return ", ".join(
+        (f"{t} " if t is not None else "")
+        + f"{sum(m.get('valid') is True for m in members if m.get('test') == t)} of "
+        + f"{sum(m.get('test') == t for m in members)}" for t in tests)
 
 
 def cmd_schema(args) -> int:
