@@ -34,11 +34,11 @@ initial:
   sigma_c: 6.0
   tau_c: 60.0
   beta: 0.1
-steps:
-  E_c: 3.0
-  kn_ks: 0.25
+steps:                       # large enough to stand 2 se clear of the packings' noise (with
+  E_c: 3.0                   # steps of 0.25 and 25, the first try, neither Poisson's ratio nor
+  kn_ks: 0.5                 # the UCS showed kn_ks or tau_c at |t| >= 2 on 4 packings)
   sigma_c: 0.6
-  tau_c: 25.0                # 40 %: the UCS follows tau_c at about a third of that
+  tau_c: 40.0
 fixed:
   mu: 1.24
   beta: 0.1
@@ -47,7 +47,7 @@ calibration:
   design: cheap              # X0 +- D: 9 state points on 8 packings (4 a test)
   verify_packings: 8         # the estimate on 8 packings of each test ...
   holdout: 8                 # ... and 8 fresh ones of each, never used above
-  iterations: 2
+  iterations: 1              # each failed one costs a resweep (about 5 minutes)
 tests:
   splitting:
     scene: brazilian
@@ -64,6 +64,10 @@ tests:
       platens: jaws
       jaw_radius_ratio: 1.5
       drop_fraction: 0.3
+      # twice the library's 40: at beta 0.1 the first try lost 2 of 16 tests to inertia
+      # (docs/measurements.md "Why some of the demo's packings are not valid tests": 15 of 16
+      # valid at 80, 13 at 40)
+      transit_times: 80
       strip: {thickness_mm: 4, width_mm: 15, modulus_GPa: 3.0}
     target:
       peak_load_kN: 27.29
@@ -80,7 +84,7 @@ tests:
       porosity: 0.16
       density_kg_m3: 2400
       seed: 1
-      ensemble: 4
+      ensemble: 8                # its UCS scatters by about 18 % at beta 0.1
     loading:
       drop_fraction: 0.3
     target:
