@@ -191,6 +191,7 @@ class Calibration:
             comp = self._check_compliance_fit()
             self.jump_tests = [self.jump_test, comp]
             self.jump_keys = (self.load_keys[0], joint.prefix(comp) + "youngs_modulus_GPa")
+        self.compliance_se = None    # the estimate's fitted C's se, once it is chosen
         self.fitted = tuple(r for r in self.responses
                             if not (self.fit_compliance and r == self.load_keys[1]))
         self.fit_target = {r: self.target[r] for r in self.fitted}
@@ -311,8 +312,13 @@ class Calibration:
         return out
 
     def _combined_se(self, result: dict, r: str) -> float:
-        """The standard error of an ensemble mean combined with the target's own."""
-        return ((result.get(se_key(r)) or 0.0) ** 2 + self.target_se[r] ** 2) ** 0.5
+        """The standard error of an ensemble mean combined with the target's own, and for a
+        crosshead displacement read with a fitted compliance, with that C's (its se times the
+        mean load: the held-out packings are read with the verified ensemble's C)."""
+        var = (result.get(se_key(r)) or 0.0) ** 2 + self.target_se[r] ** 2
+        if self.compliance_se is not None and r == self.load_keys[1]:
+            var += (self.compliance_se * (result.get(self.load_keys[0]) or 0.0)) ** 2
+        return var ** 0.5
 
     def matches(self, step: Step) -> bool:
         if step.result.get("status") != "ok":
@@ -396,6 +402,7 @@ class Calibration:
                                                                centre_steps, iterations)
             self._best = best
             if best.compliance is not None:     # the report reads the crosshead with it
+                self.compliance_se = best.compliance["se_mm_per_kN"]
                 self.main = (self.jump_test, dict(self._with_compliance(
                     max(best.compliance["mm_per_kN"], 0.0)).tests)[self.jump_test])
             self.phase = "the held-out check"

@@ -235,6 +235,19 @@ def test_the_fitted_compliance_meets_the_crosshead_mean_and_has_a_ratio_estimato
         0.01, rel=1e-12)
 
 
+def test_a_held_out_crosshead_reading_carries_the_fitted_compliance_s_error(tmp_path, store):
+    """The held-out packings are read with the verified ensemble's C, so their displacement's
+    combined se adds se(C) x their mean load: 0.03 mm and 0.001 mm/kN x 40 kN = 0.04 mm make
+    0.05 mm; the load's se is left alone, and before a C is chosen nothing is added."""
+    cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
+    held = {"split.peak_load_kN": 40.0, "split.peak_load_se_kN": 2.0,
+            "split.peak_displacement_mm": 0.6, "split.peak_displacement_se_mm": 0.03}
+    assert cal._combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.03)
+    cal.compliance_se = 0.001
+    assert cal._combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
+    assert cal._combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
+
+
 COMPLIANT = _mutated(lambda r: (
     r.update(steps={"E_c": 1.0, "sigma_c": 3.0},
              calibration={"compliance": "fit", "design": "cheap", "iterations": 1}),
