@@ -6,8 +6,9 @@
 # shortens by about 0.1 mm at that load; the rest is the strips, the frame and the seating:
 # calibration.compliance: fit finds C in d = platens' travel + C F. The packing strips are stiff
 # hardboard, 4 mm x 15 mm of 3 GPa (the modulus is an assumption: the strip a C35 disc of
-# 31.5 GPa needs): ASTM's plywood (0.27 GPa) takes up 1.5 mm of travel at this load, more than
-# the crosshead read, and bare jaws make 3 of 8 tests valid (docs/tutorial.md).
+# 31.5 GPa needs): with ASTM plywood (0.27 GPa) the platens travel 1.0-2.1 mm to peaks of
+# 20-42 kN (E_c 34-42), more than the crosshead read, and bare jaws made 3 of 8 tests valid
+# (docs/limits.md "Codes' values are not one mix's").
 #
 # Compression (50 x 100 mm between flat platens):
 # - modulus 31.5 GPa (GB 50010-2010 Table 4.1.5, E_c of C35) and Poisson's ratio 0.2 (4.1.8);
