@@ -193,6 +193,11 @@ def split_from_mm(study: Study) -> float:
     return STOP_AFTER_EXPECTED * expected_peak_mm(study)
 
 
+def split_open(curve: np.ndarray, study: Study) -> bool:
+    """Whether the specimen split open (its failure: the deck ends the run there)."""
+    return split_index(curve, split_from_mm(study)) is not None
+
+
 def peak_index(curve: np.ndarray, from_mm: float = 0.0) -> int:
     """The sample of the compressive strength: the maximum load up to the split
     (`split_index`), or of the whole curve if it never splits."""

@@ -9,8 +9,8 @@ the finished curve. The peak is the maximum load before the load fell by the stu
 fraction (30 % by default: the macroscopic failure); the scene says what else a lab reads off
 it and whether the test was valid.
 
-Status: `ok` (a maximum, then the load fell by the drop fraction, or a compression specimen
-split open: `compression.split_index`), `no_peak` (reached the
+Status: `ok` (a maximum, then the load fell by the drop fraction, or the scene's own failure:
+a compression specimen that split open), `no_peak` (reached the
 displacement limit first), `collapsed` (the specimen came apart before the jaws loaded it:
 strengths far too low), `unstable` (lost atoms, NaN, runaway kinetic energy), `failed`
 (a LAMMPS error or a dead worker), `timeout` (past the study's wall-clock limit). Killed and
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compression
+from . import __version__
 from .brazilian import with_displacement
 from .curve import read_curve, work_J
 from .lammps_env import lammps_info
@@ -275,9 +275,9 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
     peak = int(np.argmax(curve[:, 1]))
     if curve[-1, 1] < (1 - study.loading.drop_fraction) * curve[peak, 1] and peak > 0:
         return "ok", ""
-    if study.scene == "compression" and compression.split_index(
-            curve, compression.split_from_mm(study)) is not None:
-        return "ok", ""         # the specimen split open: its failure (the deck ends there)
+    failed_early = scene_of(study).failed_early
+    if failed_early is not None and failed_early(curve, study):
+        return "ok", ""         # e.g. a compression specimen split open: the deck ends there
     return "no_peak", (f"no drop of {study.loading.drop_fraction:.0%} below the peak before "
                        f"{facts.get('max_displacement_mm', 0):.4g} mm")
 

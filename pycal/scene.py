@@ -26,6 +26,9 @@ class Scene:
     quantities: tuple              # result keys an ensemble averages (and a target may name)
     constants: dict                # the module constants that shape its deck (in the run key)
     templates: tuple               # the templates its deck is rendered from (in the run key)
+    # (curve, study) -> True when the run ended at a failure other than the load's drop (a
+    # compression specimen that split open); None: the drop is the only one
+    failed_early: Callable | None = None
 
 
 # included by every scene's deck
@@ -55,7 +58,8 @@ COMPRESSION = Scene(
         "MAX_DISPLACEMENT_OVER_HEIGHT",
         "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX", "SPLIT_POISSON",
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
-    templates=(compression.TEMPLATE, *SHARED_TEMPLATES))
+    templates=(compression.TEMPLATE, *SHARED_TEMPLATES),
+    failed_early=compression.split_open)
 SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION)}
 
 

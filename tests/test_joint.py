@@ -176,7 +176,7 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
     lo, hi = s["interval"]["E_c"]
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
-    # measured: kn_ks 1.293 against the truth 1.5, its interval [1.145, 1.442] short of it:
+    # measured: kn_ks 1.308 against the truth 1.5, its interval [1.189, 1.428] short of it:
     # Poisson's ratio is concave in kn_ks and the model is linear round kn_ks 1.25, so the
     # slope it uses is steeper than the truth's (docs/tutorial.md "Joint calibration")
     assert abs(s["estimate"]["kn_ks"] - SMALL_TRUTH["kn_ks"]) < 0.25, s["estimate"]
@@ -189,15 +189,21 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
             assert row["consistent"], (q, row)
 
 
-def test_the_two_strengths_leave_sigma_c_against_tau_c_unpinned(twins):
-    """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio
-    (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the data
-    pins no direction that separates them, and the report says what would."""
+def test_at_beta_1_the_two_strengths_are_barely_separable(twins):
+    """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
+    beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares).
+    Measured: the weakest singular value is 8.4 % of the strongest (0.0296 of 0.351), just
+    above the 5 % rule, so both count as identified, but only with intervals of +-37 %
+    (sigma_c) and +-72 % (tau_c). Those intervals hold the truth. When the UCS was read off
+    the columns of a split specimen the weakest was 1.7 %, and neither was identified."""
     s = twins["joint"]
-    assert not s["identified"]["sigma_c"] and not s["identified"]["tau_c"]
-    # measured: the weakest singular value is 1.7 % of the strongest (0.0029 of 0.169)
-    assert s["singular_values"][-1] < 0.05 * s["singular_values"][0]
-    assert "compression.peak_stress_MPa" in s["pinning"]["needs"]["tau_c"]
+    # below 10 %: a direction this weak is pinned only by the ensembles' noise shrinking
+    assert s["singular_values"][-1] < 0.10 * s["singular_values"][0]
+    for p in ("sigma_c", "tau_c"):
+        lo, hi = s["interval"][p]
+        assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
+    lo, hi = s["interval"]["tau_c"]
+    assert (hi - lo) / 2 > 0.5 * s["estimate"]["tau_c"]     # measured 0.72 of it
 
 
 def _weight(combination: str, p: str) -> float:
@@ -276,12 +282,13 @@ def test_a_compliance_fit_without_what_it_needs_is_refused_before_any_run(tmp_pa
     raw = copy.deepcopy(COMPLIANT)
     BAD_FIT[case][0](raw)
     path = _write(tmp_path, raw)
+    before = sorted(store_root.glob("*/result.json"))     # the session's store: other tests'
     proc = pycal("calibrate", path)
     assert proc.returncode == 2, proc.stderr
     line = proc.stderr.strip()
     assert len(line.splitlines()) == 1 and str(path) in line, line
     assert "calibration.compliance" in line and BAD_FIT[case][1] in line, line
-    assert not list(store_root.glob("*/result.json"))      # nothing was run
+    assert sorted(store_root.glob("*/result.json")) == before      # nothing was run
 
 
 def _peak_travel(run_dir: str) -> tuple[float, float]:
