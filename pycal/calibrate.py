@@ -69,6 +69,11 @@ class Step:
         return self.fitted or tuple(self.errors)
 
     @property
+    def compliance_read_mm_per_kN(self) -> float | None:
+        """The compliance its crosshead was read with (None: not fitted)."""
+        return None if self.compliance is None else readable(self.compliance["mm_per_kN"])
+
+    @property
     def response(self) -> np.ndarray:
         return np.array([self.result[r] for r in self.responses])
 
@@ -214,7 +219,7 @@ class Calibration:
         if self.main[1].loading.machine_compliance_mm_per_kN:
             raise StudyError(self.study.path, where, "fit, and loading."
                              "machine_compliance_mm_per_kN is given too: set one or the other")
-        comp = joint.modulus_test(self.study) if self.study.tests else None
+        comp = joint.modulus_test(self.study)
         if comp is None:
             raise StudyError(self.study.path, where, "fit needs a compression test with a "
                              "youngs_modulus_GPa target under tests: (with C free, only a "
@@ -238,8 +243,8 @@ class Calibration:
                 and result["status"] == "ok"):
             fitted_c = fitted_compliance(result["tests"][self.jump_test], *(
                 f[self.load_keys[1]] for f in (self.target, self.target_se)))
-            # the same stored runs, read with C F added (C >= 0: a frame has no negative give)
-            result = joint.run_points(self._with_compliance(max(fitted_c["mm_per_kN"], 0.0)),
+            # the same stored runs, read with C F added
+            result = joint.run_points(self._with_compliance(readable(fitted_c["mm_per_kN"])),
                                       [x], self.store, plan=plan, workers=self.workers,
                                       scheduler=self.scheduler, progress=False)[0]
         elif compliance is not None:
@@ -404,7 +409,7 @@ class Calibration:
             if best.compliance is not None:     # the report reads the crosshead with it
                 self.compliance_se = best.compliance["se_mm_per_kN"]
                 self.main = (self.jump_test, dict(self._with_compliance(
-                    max(best.compliance["mm_per_kN"], 0.0)).tests)[self.jump_test])
+                    best.compliance_read_mm_per_kN).tests)[self.jump_test])
             self.phase = "the held-out check"
             return self._summary(best, done, fit_used, centre_steps, start)
         except StudyError as exc:
@@ -538,8 +543,8 @@ class Calibration:
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above
         n = study.specimen.ensemble
-        held = self._measure("holdout", best.x, "holdout", compliance=None if
-                             best.compliance is None else max(best.compliance["mm_per_kN"], 0))
+        held = self._measure("holdout", best.x, "holdout",
+                             compliance=best.compliance_read_mm_per_kN)
         response_se = {r: self._combined_se(best.result, r) for r in self.fitted}
         spread = uncertainty(model_used, best.x, free, centre_steps, self.fit_target,
                              response_se, fit_used.slope_se, fit_used.x0)
@@ -650,6 +655,12 @@ class Calibration:
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
             abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in self.responses))
         return out
+
+
+def readable(compliance_mm_per_kN: float) -> float:
+    """A fitted compliance as a crosshead is read with it: at least 0 (a frame has no negative
+    give; a negative fit means the model alone travels further than the crosshead read)."""
+    return max(compliance_mm_per_kN, 0.0)
 
 
 def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float) -> dict:
