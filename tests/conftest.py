@@ -1,12 +1,15 @@
-"""Shared fixtures: one run store per test session, and the small disc run once."""
+"""Shared fixtures: one run store per test session, and the small disc run once; and the one
+reader of a run's curve.csv by its column names."""
 
 from __future__ import annotations
 
+import csv
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pycal.run import run_study
@@ -16,6 +19,14 @@ from pycal.study import load_study
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ROOT / "decks" / "small" / "study.yaml"
 C35 = ROOT / "decks" / "c35" / "study.yaml"
+
+
+def curve_columns(run_dir: str) -> dict[str, np.ndarray]:
+    """curve.csv's columns by their header names, read without pycal."""
+    with open(Path(run_dir) / "curve.csv") as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    return {name: data[:, k] for k, name in enumerate(rows[0])}
 
 
 @pytest.fixture(scope="session")

@@ -6,9 +6,6 @@ indentation. Expectations come from curve.csv read by its column names, not thro
 
 from __future__ import annotations
 
-import csv
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -17,19 +14,11 @@ from pycal.ensemble import run_ensemble
 from pycal.report import band_members, curve_comparison, splitting_curve
 from pycal.study import load_study
 
-from .conftest import SMALL
+from .conftest import SMALL, curve_columns
 
 STRIP = ["loading.strip.thickness_mm=1", "loading.strip.width_mm=10",
          "loading.strip.modulus_GPa=0.27", "specimen.ensemble=2",
          "target.peak_load_kN=5", "target.peak_displacement_mm=0.2"]
-
-
-def _columns(run_dir: str) -> dict[str, np.ndarray]:
-    """curve.csv's columns by their header names."""
-    with open(Path(run_dir) / "curve.csv") as f:
-        rows = list(csv.reader(f))
-    data = np.array(rows[1:], dtype=float)
-    return {name: data[:, k] for k, name in enumerate(rows[0])}
 
 
 def _strip_ensemble(which: str, store):
@@ -55,7 +44,7 @@ def test_each_member_peak_lies_on_its_own_plotted_curve(strip_ensemble):
     members = band_members(result, which)
     assert len(members) == 2
     for (curve, (x_peak, f_peak)), m in zip(members, result["members"], strict=True):
-        cols = _columns(m["run_dir"])
+        cols = curve_columns(m["run_dir"])
         # the plotted curve is the CSV's own column for that displacement, and the load
         assert np.array_equal(curve[:, 0], cols[column])
         assert np.array_equal(curve[:, 1], cols["load_kN"])
@@ -65,7 +54,7 @@ def test_each_member_peak_lies_on_its_own_plotted_curve(strip_ensemble):
         assert f_peak == pytest.approx(cols["load_kN"][peak], rel=1e-7)
     # with these soft strips the platens travel about six times the disc's own shortening at
     # the peak (measured 5.9 and 7.6 on seeds 1-2), so the two curves are far apart
-    cols = _columns(result["members"][0]["run_dir"])
+    cols = curve_columns(result["members"][0]["run_dir"])
     peak = int(np.argmax(cols["load_kN"]))
     assert cols["displacement_mm"][peak] > 5 * cols["specimen_mm"][peak]
 
@@ -78,7 +67,7 @@ def test_a_specimen_lab_curve_matches_the_run_it_came_from_only_in_its_own_displ
     indentation and does not match."""
     _, _, result = specimen_ensemble
     run_dir = result["members"][0]["run_dir"]
-    cols = _columns(run_dir)
+    cols = curve_columns(run_dir)
     peak = int(np.argmax(cols["load_kN"]))
     lab = tuple(zip(cols["specimen_mm"][: peak + 1].tolist(),
                     cols["load_kN"][: peak + 1].tolist(), strict=True))
@@ -97,7 +86,7 @@ def test_the_initial_slope_is_in_the_target_displacement(strip_ensemble):
     which, _, result = strip_ensemble
     column = {"specimen": "specimen_mm", "platens": "displacement_mm"}[which]
     for m in result["members"]:
-        cols = _columns(m["run_dir"])
+        cols = curve_columns(m["run_dir"])
         peak = int(np.argmax(cols["load_kN"]))
         load, x = cols["load_kN"][: peak + 1], cols[column][: peak + 1]
         sel = (load >= 0.1 * load[-1]) & (load <= 0.5 * load[-1])
@@ -120,7 +109,7 @@ def test_the_machine_compliance_shifts_the_crosshead_curve_by_exactly_c_f(specim
     framed = run_ensemble(stiff, store, progress=False)
     for m, f in zip(result["members"], framed["members"], strict=True):
         assert f["run_dir"] == m["run_dir"]
-        cols = _columns(m["run_dir"])
+        cols = curve_columns(m["run_dir"])
         curve = splitting_curve(m["run_dir"], "platens", c)
         assert np.allclose(curve[:, 0] - cols["displacement_mm"], c * cols["load_kN"],
                            rtol=0, atol=1e-12)

@@ -4,9 +4,7 @@ twin experiments (Brazilian alone against Brazilian plus compression), with the 
 from __future__ import annotations
 
 import copy
-import csv
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +16,7 @@ from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
 
-from .conftest import ROOT, pycal
+from .conftest import ROOT, curve_columns, pycal
 
 SMALL = yaml.safe_load((ROOT / "decks" / "small" / "study.yaml").read_text())
 RECT = yaml.safe_load((ROOT / "decks" / "small-compression" / "study.yaml").read_text())
@@ -293,12 +291,9 @@ def test_a_compliance_fit_without_what_it_needs_is_refused_before_any_run(tmp_pa
 
 def _peak_travel(run_dir: str) -> tuple[float, float]:
     """(load kN, platen travel mm) at the peak of a run's curve.csv, read by column name."""
-    with open(Path(run_dir) / "curve.csv") as f:
-        rows = list(csv.reader(f))
-    data = np.array(rows[1:], dtype=float)
-    col = {name: k for k, name in enumerate(rows[0])}
-    peak = int(np.argmax(data[:, col["load_kN"]]))
-    return data[peak, col["load_kN"]], data[peak, col["displacement_mm"]]
+    cols = curve_columns(run_dir)
+    peak = int(np.argmax(cols["load_kN"]))
+    return cols["load_kN"][peak], cols["displacement_mm"][peak]
 
 
 def test_a_calibrated_compliance_is_the_crosshead_reading_recomputed_from_the_curves(
