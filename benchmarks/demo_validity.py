@@ -1,12 +1,13 @@
 """Why some of the demo's verified packings are not valid tests: decks/c35 at the demo's estimate
-(E_c 2.509, kn_ks 0.998, mu 1.24, sigma_c 10.22, tau_c 111.5) on packings 1-16 at the shipped
-loading rate (40 transit times to the expected peak) and at half its speed (80). For each
-packing: the peak, the two quasi-static measures (the jaws' load imbalance and the kinetic
-energy over the work, limits 5 % and 1 %) and the verdict, so that a run flagged "not
-quasi-static" can be told from one whose loading had inertia: if halving the speed leaves its
-peak where it was, the kinetic energy came from the cracking, not from the loading.
+(E_c 2.509, kn_ks 0.998, mu 1.24, sigma_c 10.22, tau_c 111.5) on packings 1-32, loaded four
+ways: the shipped loading (40 transit times to the expected peak), at half its speed (80), with
+jaws of 1.25 R instead of ISRM's 1.5 R, and with a 35 mm strip instead of ASTM's 25 mm. For each
+loading: the valid and quasi-static counts, the mean peak and wall, and where the splitting
+cracks started (|y| / R; a valid test starts within 0.5 R), so that an invalid verdict can be
+told apart as inertia (it goes away at half the speed) or as the packing (it does not).
 
     PYCAL_RUNS=/tmp/validity .venv/bin/python benchmarks/demo_validity.py [--workers 2]
+        [--packings 32] [--per-packing]
 """
 
 from __future__ import annotations
@@ -20,30 +21,44 @@ from pycal.study import load_study
 
 C35 = Path(__file__).resolve().parent.parent / "decks" / "c35" / "study.yaml"
 ESTIMATE = {"E_c": 2.509, "kn_ks": 0.9981, "mu": 1.24, "sigma_c": 10.22, "tau_c": 111.5}
+LOADINGS = {"shipped (40 transit times)": [],
+            "half the speed (80 transit times)": ["loading.transit_times=80"],
+            "jaws 1.25 R": ["loading.jaw_radius_ratio=1.25"],
+            "strip 35 mm wide": ["loading.strip.width_mm=35"]}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--packings", type=int, default=16)
+    parser.add_argument("--packings", type=int, default=32)
+    parser.add_argument("--per-packing", action="store_true", help="a row per run as well")
     args = parser.parse_args()
-    cases = [(seed, tt, load_study(C35, [f"specimen.seed={seed}", f"loading.transit_times={tt}"])
+    cases = [(name, seed, load_study(C35, [f"specimen.seed={seed}", *sets])
               .with_microparameters(**ESTIMATE))
-             for seed in range(1, args.packings + 1) for tt in (40, 80)]
+             for name, sets in LOADINGS.items() for seed in range(1, args.packings + 1)]
     results = run_studies([c[2] for c in cases], Store(), workers=args.workers, progress=False)
-    print("| seed | transit times | peak (kN) | imbalance | kinetic / work | quasi-static | valid "
-          "| why not |")
-    print("|---:|---:|---:|---:|---:|---|---|---|")
-    for (seed, tt, _), r in zip(cases, results, strict=True):
-        print(f"| {seed} | {tt} | {r['peak_load_kN']:.4g} | {r['imbalance_at_peak']:.4f} | "
-              f"{r['kinetic_to_work_at_peak']:.4f} | {r['quasi_static']} | {r['valid']} | "
-              f"{(r.get('invalid_reason') or '')[:90]} |")
-    for tt in (40, 80):
-        mine = [r for (_, t, _), r in zip(cases, results, strict=True) if t == tt]
-        print(f"\ntransit times {tt}: {sum(r['valid'] for r in mine)} of {len(mine)} valid, "
-              f"{sum(r['quasi_static'] for r in mine)} quasi-static, mean peak "
-              f"{sum(r['peak_load_kN'] for r in mine) / len(mine):.4g} kN, mean wall "
-              f"{sum(r['wall_s'] for r in mine) / len(mine):.1f} s")
+    if args.per_packing:
+        print("| loading | seed | peak (kN) | imbalance | kinetic / work | quasi-static | valid "
+              "| why not |")
+        print("|---|---:|---:|---:|---:|---|---|---|")
+        for (name, seed, _), r in zip(cases, results, strict=True):
+            print(f"| {name} | {seed} | {r['peak_load_kN']:.4g} | {r['imbalance_at_peak']:.4f} | "
+                  f"{r['kinetic_to_work_at_peak']:.4f} | {r['quasi_static']} | {r['valid']} | "
+                  f"{(r.get('invalid_reason') or '')[:90]} |")
+        print()
+    print("| loading | valid | quasi-static | mean peak (kN) | mean wall (s) | crack starts "
+          "past 0.4 R (y / R) | invalid seeds |")
+    print("|---|---:|---:|---:|---:|---|---|")
+    for name in LOADINGS:
+        mine = [(seed, r) for (n, seed, _), r in zip(cases, results, strict=True) if n == name]
+        starts = sorted(r["initiation_offset_ratio"] for _, r in mine
+                        if r["initiation_offset_ratio"] is not None)
+        print(f"| {name} | {sum(r['valid'] for _, r in mine)} of {len(mine)} | "
+              f"{sum(r['quasi_static'] for _, r in mine)} | "
+              f"{sum(r['peak_load_kN'] for _, r in mine) / len(mine):.4g} | "
+              f"{sum(r['wall_s'] for _, r in mine) / len(mine):.1f} | "
+              f"{', '.join(f'{s:.2f}' for s in starts if s > 0.4)} | "
+              f"{', '.join(str(seed) for seed, r in mine if not r['valid'])} |")
 
 
 if __name__ == "__main__":

@@ -65,9 +65,9 @@ tests:
       platens: jaws
       jaw_radius_ratio: 1.5
       drop_fraction: 0.3
-      # twice the library's 40: at beta 0.1 the first try lost 2 of 16 tests to inertia
-      # (docs/measurements.md "Why some of the demo's packings are not valid tests": 15 of 16
-      # valid at 80, 13 at 40)
+      # twice the library's 40: at beta 0.1 the first try lost 2 of 16 tests to inertia (the
+      # demo at beta 1 does not need it: docs/measurements.md "Why some of the demo's packings
+      # are not valid tests", 27 of 32 valid at either rate)
       transit_times: 80
       strip: {thickness_mm: 4, width_mm: 15, modulus_GPa: 3.0}
     target:
