@@ -331,6 +331,8 @@ def cmd_calibrate(args) -> int:
         members = v.get("members") or [v]
         print(f"valid tests: {_valid_counts(members)} verified, "
               f"{_valid_counts(h.get('members') or [])} held out")
+        print("valid fraction, both ensembles (95 % interval): "
+              + _valid_fractions([*members, *(h.get("members") or [])]))
         if study.tests:
             for name, test in summary["tests"].items():
                 print(f"{name} ({test['scene']}): " + "; ".join(
@@ -362,6 +364,21 @@ def _valid_counts(members: list[dict]) -> str:
         (f"{t} " if t is not None else "")
         + f"{sum(m.get('valid') is True for m in members if m.get('test') == t)} of "
         + f"{sum(m.get('test') == t for m in members)}" for t in tests)
+
+
+def _valid_fractions(members: list[dict]) -> str:
+    """'0.88 [0.76, 0.94]' of the pooled packings (per test in a study with tests): every one
+    ran at the estimate, so verified and held out are one sample of the valid fraction."""
+    from .validity import fraction_interval
+
+    out = []
+    for t in dict.fromkeys(m.get("test") for m in members):
+        mine = [m for m in members if m.get("test") == t]
+        k = sum(m.get("valid") is True for m in mine)
+        lo, hi = fraction_interval(k, len(mine))
+        out.append((f"{t} " if t is not None else "")
+                   + f"{k / len(mine):.2f} [{lo:.2f}, {hi:.2f}]")
+    return ", ".join(out) or "-"
 
 
 def cmd_schema(args) -> int:

@@ -26,9 +26,12 @@ A run that is not quasi-static, or whose maximum comes in the first samples, is 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .optimize import Z95
 
 FIRST_DROP = 0.05          # the first failure: load 5 % below its running maximum
 FIRST_EVENT_BONDS = 5      # at least this many bonds locate the first failure
@@ -131,3 +134,13 @@ def loading_reasons(curve: np.ndarray, quasi_static: bool | None, early_samples:
         reasons.append(f"not quasi-static: the two {bearings}' loads or the kinetic energy show "
                        f"inertia ({remedy})")
     return reasons
+
+
+def fraction_interval(valid: int, n: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of an ensemble's valid fraction, `valid` of `n` packings.
+    Wilson's, not the normal approximation p +- 1.96 sqrt(p (1 - p) / n): at 8 of 8 that
+    would claim a certain 1, and at small n its ends leave [0, 1]."""
+    p, z2 = valid / n, Z95**2
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = Z95 * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return max(0.0, centre - half), min(1.0, centre + half)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pycal.validity import assess
+from pycal.validity import assess, fraction_interval
 
 R_MM = 50.0                      # the disc's radius
 SPACING_MM = 0.01                # curve samples every 0.01 mm
@@ -129,3 +129,15 @@ def test_a_run_that_did_not_split_or_was_not_quasi_static_is_not_valid(status, q
                                                                       words):
     out = _assess(_event([1.0] * 5) + _split(), status=status, quasi_static=quasi_static)
     assert out["valid"] is False and words in out["invalid_reason"]
+
+
+@pytest.mark.parametrize("valid, n, low, high", [
+    # 8 of 8: Wilson's lower end is n / (n + z^2) = 8 / 11.8415 exactly, the upper end 1
+    (8, 8, 0.675596, 1.0),
+    # 6 of 8 and 2 of 4, worked by hand from Wilson's formula (centre (p + z^2 / 2n) / (1 +
+    # z^2 / n), half-width z sqrt(p (1 - p) / n + z^2 / 4 n^2) / (1 + z^2 / n))
+    (6, 8, 0.4093, 0.9285),
+    (2, 4, 0.1500, 0.8500)])
+def test_a_valid_fraction_carries_wilson_s_95_percent_interval(valid, n, low, high):
+    # 5e-5: the hand-worked ends are given to four decimals
+    assert fraction_interval(valid, n) == pytest.approx((low, high), abs=5e-5)
