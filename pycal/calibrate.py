@@ -36,7 +36,17 @@ from . import jump as jump_rules
 from .brazilian import initial_slope_kN_per_mm
 from .ensemble import valid_count
 from .fit import fit_table, stiffness_slopes
-from .optimize import Z95, LinearModel, misfit, pinning, solve, uncertainty, with_stiffness
+from .optimize import (
+    Z95,
+    LinearModel,
+    misfit,
+    pinning,
+    q95,
+    solve,
+    uncertainty,
+    welch_dof,
+    with_stiffness,
+)
 from .scene import se_key
 from .store import Store
 from .study import PARAMETERS, Study, StudyError
@@ -182,7 +192,7 @@ class Calibration:
         self.study, self.store = study, store
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
         # every test's target quantities, stacked (test.quantity in a study with tests:)
-        self.target, self.target_se = joint.targets(study)
+        self.target, self.target_se, self.target_dof = joint.targets(study)
         self.responses = tuple(self.target)
         # the physics jump aims the splitting test's load and displacement (none: no jump)
         self.main = joint.primary(study)
@@ -197,6 +207,7 @@ class Calibration:
             self.jump_tests = [self.jump_test, comp]
             self.jump_keys = (self.load_keys[0], joint.prefix(comp) + "youngs_modulus_GPa")
         self.compliance_se = None    # the estimate's fitted C's se, once it is chosen
+        self.compliance_dof = math.inf   # ... and its degrees of freedom
         self.fitted = tuple(r for r in self.responses
                             if not (self.fit_compliance and r == self.load_keys[1]))
         self.fit_target = {r: self.target[r] for r in self.fitted}
@@ -242,13 +253,13 @@ class Calibration:
         if (self.fit_compliance and compliance is None and not jump_only
                 and result["status"] == "ok"):
             fitted_c = fitted_compliance(result["tests"][self.jump_test], *(
-                f[self.load_keys[1]] for f in (self.target, self.target_se)))
+                f[self.load_keys[1]] for f in (self.target, self.target_se, self.target_dof)))
             # the same stored runs, read with C F added
             result = joint.run_points(self._with_compliance(readable(fitted_c["mm_per_kN"])),
                                       [x], self.store, plan=plan, workers=self.workers,
                                       scheduler=self.scheduler, progress=False)[0]
         elif compliance is not None:
-            fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None}
+            fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None, "dof": math.inf}
         aims = ({k: self.target[k] for k in self.jump_keys} if jump_only else self.target)
         step = Step(kind, dict(x), result, _errors(result, aims), self.load_keys,
                     () if jump_only else self.fitted, fitted_c)
@@ -324,6 +335,23 @@ class Calibration:
         if self.compliance_se is not None and r == self.load_keys[1]:
             var += (self.compliance_se * (result.get(self.load_keys[0]) or 0.0)) ** 2
         return var ** 0.5
+
+    def _combined_dof(self, result: dict, r: str) -> float:
+        """The Welch degrees of freedom of `_combined_se`: the ensemble's se has n - 1, the
+        target's its own, the fitted compliance's term that of its verified ensemble."""
+        n = len(result.get("seeds") or [])
+        parts = [(result.get(se_key(r)) or 0.0, n - 1 if n > 1 else math.inf),
+                 (self.target_se[r], self.target_dof[r])]
+        if self.compliance_se is not None and r == self.load_keys[1]:
+            parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
+                          self.compliance_dof))
+        return welch_dof(parts)
+
+    def _consistent(self, result: dict, r: str) -> bool:
+        """The held-out mean agrees with the target: within the 95 % quantile of Student's t
+        (its Welch degrees of freedom) of their combined standard error."""
+        return bool(abs(result[r] - self.target[r])
+                    <= q95(self._combined_dof(result, r)) * self._combined_se(result, r))
 
     def matches(self, step: Step) -> bool:
         if step.result.get("status") != "ok":
@@ -408,6 +436,7 @@ class Calibration:
             self._best = best
             if best.compliance is not None:     # the report reads the crosshead with it
                 self.compliance_se = best.compliance["se_mm_per_kN"]
+                self.compliance_dof = best.compliance["dof"]
                 self.main = (self.jump_test, dict(self._with_compliance(
                     best.compliance_read_mm_per_kN).tests)[self.jump_test])
             self.phase = "the held-out check"
@@ -546,8 +575,9 @@ class Calibration:
         held = self._measure("holdout", best.x, "holdout",
                              compliance=best.compliance_read_mm_per_kN)
         response_se = {r: self._combined_se(best.result, r) for r in self.fitted}
+        response_dof = {r: self._combined_dof(best.result, r) for r in self.fitted}
         spread = uncertainty(model_used, best.x, free, centre_steps, self.fit_target,
-                             response_se, fit_used.slope_se, fit_used.x0)
+                             response_se, fit_used.slope_se, fit_used.x0, response_dof)
         if n == 1 and not any(self.target_se.values()):
             # one packing and an exact target measure no scatter: an interval would be a lie
             spread["interval"] = {p: None for p in spread["interval"]}
@@ -593,8 +623,9 @@ class Calibration:
             return {"mode": "given", "mm_per_kN": c, "interval": None}
         c = best.compliance or {"mm_per_kN": None, "se_mm_per_kN": None}
         value, se = c["mm_per_kN"], c["se_mm_per_kN"]
+        half = None if se is None else q95(c["dof"]) * se
         out = {"mode": "fit", "mm_per_kN": value, "se_mm_per_kN": se,
-               "interval": None if se is None else [value - Z95 * se, value + Z95 * se]}
+               "interval": None if se is None else [value - half, value + half]}
         if value is not None and value < 0:
             self.notes.append(f"the fitted compliance is negative ({value:.4g} mm/kN): the "
                               "model's own platen travel exceeds the crosshead's target; read "
@@ -603,8 +634,7 @@ class Calibration:
 
     def _tests(self, best: Step, held: Step) -> dict:
         """Per test and quantity: the target, the verified and held-out means with their se,
-        their errors (%) and whether the held-out mean is consistent with the target (within
-        two combined standard errors)."""
+        their errors (%) and whether the held-out mean is consistent with the target."""
         out = {}
         for name, test in self.study.named_tests():
             rows = {}
@@ -619,8 +649,7 @@ class Calibration:
                     "verified_error_percent": best.errors.get(key),
                     "holdout": h, "holdout_se": held.result.get(se_key(key)),
                     "holdout_error_percent": held.errors.get(key),
-                    "consistent": bool(ok and abs(h - self.target[key])
-                                       <= 2 * self._combined_se(held.result, key))}
+                    "consistent": bool(ok and self._consistent(held.result, key))}
             out[name or self.study.name] = {"scene": test.scene, "quantities": rows}
         return out
 
@@ -650,10 +679,10 @@ class Calibration:
                                         "peak_load_se_kN", "peak_displacement_se_mm",
                                         "valid_fraction")},
                "error_percent": held.error_percent()}
-        # consistent: the target within two combined standard errors (held-out mean's and the
-        # target's own); a one-packing hold-out has no measured scatter, so it cannot be
+        # consistent: every quantity (see `_consistent`); a one-packing hold-out has no
+        # measured scatter, so it cannot be
         out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
-            abs(r[k] - self.target[k]) <= 2 * self._combined_se(r, k) for k in self.responses))
+            self._consistent(r, k) for k in self.responses))
         return out
 
 
@@ -663,7 +692,8 @@ def readable(compliance_mm_per_kN: float) -> float:
     return max(compliance_mm_per_kN, 0.0)
 
 
-def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float) -> dict:
+def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float,
+                      target_dof: float = math.inf) -> dict:
     """The machine compliance C (mm/kN) at which the crosshead's mean reading at the peak,
     mean(d_i + C F_i) over the ok packings, is the target: C = (d_t - mean d) / mean F. Its
     standard error is a ratio estimator's, sd(d_i + C F_i) / (sqrt(n) mean F) (the packings'
@@ -675,7 +705,9 @@ def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float) 
     c = (target_mm - travel.mean()) / load.mean()
     scatter = float(np.std(travel + c * load, ddof=1) / math.sqrt(len(ok))) if len(ok) > 1 else 0
     return {"mm_per_kN": float(c),
-            "se_mm_per_kN": math.hypot(scatter, target_se_mm) / float(load.mean())}
+            "se_mm_per_kN": math.hypot(scatter, target_se_mm) / float(load.mean()),
+            "dof": welch_dof([(scatter, len(ok) - 1 if len(ok) > 1 else math.inf),
+                              (target_se_mm, target_dof)])}
 
 
 def half_width_percent(result: dict, key: str) -> float:

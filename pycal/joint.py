@@ -24,15 +24,17 @@ def prefix(name: str | None) -> str:
     return "" if name is None else f"{name}."
 
 
-def targets(study: Study) -> tuple[dict, dict]:
-    """Every test's target values and their standard errors, under the stacked names."""
-    values, errors = {}, {}
+def targets(study: Study) -> tuple[dict, dict, dict]:
+    """Every test's target values, their standard errors and those errors' degrees of
+    freedom, under the stacked names."""
+    values, errors, dofs = {}, {}, {}
     for name, test in study.named_tests():
         if test.target is None:
             continue
         values.update({prefix(name) + k: v for k, v in test.target.values().items()})
         errors.update({prefix(name) + k: v for k, v in test.target.errors().items()})
-    return values, errors
+        dofs.update({prefix(name) + k: v for k, v in test.target.degrees_of_freedom().items()})
+    return values, errors, dofs
 
 
 def primary(study: Study) -> tuple[str | None, Study] | None:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog, minimize
+from scipy.stats import t as student_t
 
 from .study import PARAMETERS, Constraint, StudyError
 
@@ -174,8 +175,24 @@ IDENTIFIED_PROJECTION = 0.9        # a parameter is pinned when 90 % of it lies 
 Z95 = 1.959964
 
 
+def q95(dof: float) -> float:
+    """The two-sided 95 % quantile of Student's t with `dof` degrees of freedom, the normal's
+    Z95 when the se is known (dof infinite). An se measured on n packings has n - 1: with 4,
+    the mean lies within 1.96 se only 86 % of the time, within 3.18 se 95 %."""
+    return Z95 if math.isinf(dof) else float(student_t.ppf(0.975, max(dof, 1.0)))
+
+
+def welch_dof(parts) -> float:
+    """Welch-Satterthwaite: the degrees of freedom of se^2 = sum se_i^2 for independent
+    parts (se_i, dof_i); a known part (dof_i infinite) adds to se but not to the doubt."""
+    var = sum(se**2 for se, _ in parts)
+    doubt = sum(se**4 / dof for se, dof in parts if se > 0 and not math.isinf(dof))
+    return var**2 / doubt if doubt > 0 else math.inf
+
+
 def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, target: dict,
-                response_se: dict, slope_se: dict | None = None, x0: dict | None = None) -> dict:
+                response_se: dict, slope_se: dict | None = None, x0: dict | None = None,
+                response_dof: dict | None = None) -> dict:
     """95 % intervals of the estimate `x` and which parameters the data pins.
 
     The scaled response matrix M = W J S (W = 1 / target, S = steps, J the fitted slopes over
@@ -185,7 +202,9 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     in the pinned directions; others get no interval (the data cannot tell). The response
     uncertainty (`response_se`: the target's and the ensemble's standard errors, combined by the
     caller, plus the fitted slopes' errors times the distance from the fit centre) maps back
-    through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S."""
+    through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S.
+    Each interval's half-width is q95 of its variance's Welch degrees of freedom (each
+    response's share with `response_dof`, infinite when not given) times its se."""
     w = np.array([1.0 / abs(target[r]) for r in target])
     s = np.array([abs(steps[p]) for p in free])
     jac = model.jacobian(free, list(target))
@@ -195,10 +214,15 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
         var_y += np.array([sum((slope_se[r].get(p, 0.0) * (x[p] - x0[p])) ** 2 for p in free)
                            for r in target])
     ur, vr, svr = u[:, pinned], vt[pinned].T, sv[pinned]
-    cov_z = vr @ np.diag(1 / svr) @ ur.T @ np.diag(w**2 * var_y) @ ur @ np.diag(1 / svr) @ vr.T
-    cov_x = cov_z * np.outer(s, s)
-    interval = {p: ([x[p] - Z95 * math.sqrt(cov_x[k, k]), x[p] + Z95 * math.sqrt(cov_x[k, k])]
-                    if identified[p] else None) for k, p in enumerate(free)}
+    # x - x_hat = S V_r Sigma_r^-1 U_r^T W (y - y_hat): each response's share of var(x_k)
+    gain = s[:, None] * (vr @ np.diag(1 / svr) @ ur.T) * w[None, :]
+    share = gain**2 * var_y[None, :]
+    dof = [(response_dof or {}).get(r, math.inf) for r in target]
+    interval = {}
+    for k, p in enumerate(free):
+        se = math.sqrt(share[k].sum())
+        half = q95(welch_dof(list(zip(np.sqrt(share[k]), dof, strict=True)))) * se
+        interval[p] = [x[p] - half, x[p] + half] if identified[p] else None
     return {"interval": interval, "identified": identified,
             "singular_values": [float(v) for v in sv], "pinned_combinations": combinations}
 

@@ -185,6 +185,8 @@ class Target:
                                       # "platens" (the crosshead, strips included)
     quantities: tuple = ()            # further measured quantities: ((key, value, se), ...),
                                       # e.g. lateral_expansion_mm, or a compression test's
+    dof: tuple = ()                   # ((key, n - 1), ...) of a target given as n specimens'
+                                      # values: its se was measured (one value's is taken as known)
 
     def values(self) -> dict:
         """Every target quantity's value, the splitting test's two first."""
@@ -198,6 +200,11 @@ class Target:
                                       ("peak_displacement_mm", self.peak_displacement_mm,
                                        self.peak_displacement_se_mm)) if v is not None}
         return {**out, **{k: se for k, _, se in self.quantities}}
+
+    def degrees_of_freedom(self) -> dict:
+        """Each quantity's se's degrees of freedom: n - 1 for n specimens' values, infinite for
+        one value (its sd, if given, is the lab's own and taken as known)."""
+        return {k: dict(self.dof).get(k, math.inf) for k in self.values()}
 
 
 @dataclass(frozen=True)
@@ -606,8 +613,9 @@ def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "tar
                                  f"{where}.{unit_key(q, 'sd')}") for q in given}
     extra = tuple((q, *measured[q]) for q in given
                   if q not in ("peak_load_kN", "peak_displacement_mm"))
+    dof = tuple((q, len(raw[q]) - 1) for q in given if isinstance(raw[q], list))
     if scene != "brazilian":
-        return Target(quantities=extra)
+        return Target(quantities=extra, dof=dof)
     curve = ()
     if raw.get("curve") is not None:
         if not isinstance(raw["curve"], str):
@@ -626,7 +634,7 @@ def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "tar
         error_displacements_mm=tuple(
             _number(file, f"{where}.error_displacements_mm[{i}]", v, positive=True)
             for i, v in enumerate(errs)),
-        peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se, quantities=extra)
+        peak_load_se_kN=load_se, peak_displacement_se_mm=disp_se, quantities=extra, dof=dof)
 
 
 # --set NAME=VALUE reaches every scalar field of the study by its dotted path (a bare

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -13,7 +14,7 @@ import pytest
 import yaml
 
 from pycal.fit import fit_table
-from pycal.optimize import LinearModel, solve
+from pycal.optimize import LinearModel, q95, solve, uncertainty, welch_dof
 from pycal.study import PARAMETERS, StudyError, parse_constraint
 from pycal.sweep import design
 
@@ -258,3 +259,34 @@ def test_curve_match_gives_the_table_5_figures():
     assert out["curve_r2"] == pytest.approx(r2, rel=1e-12)
     assert out["relative_error_percent"] == pytest.approx(
         {"0.1": 10.0, "0.3": 10.0, "0.6": 10.0}, rel=1e-9)
+
+
+# ---- small-sample intervals: Student's t and Welch's degrees of freedom ------------------
+
+def test_the_95_percent_quantile_is_student_s_t_for_a_measured_se():
+    # printed t-table values (two-sided 95 %): 3 and 7 degrees of freedom, and the normal's
+    assert q95(3) == pytest.approx(3.182446, abs=1e-6)
+    assert q95(7) == pytest.approx(2.364624, abs=1e-6)
+    assert q95(math.inf) == pytest.approx(1.959964, abs=1e-6)
+
+
+def test_welch_counts_the_doubt_of_each_measured_part():
+    # (1 + 1)^2 / (1 / 3 + 1 / 7) = 8.4; a known part adds its variance but no doubt:
+    # (1 + 1)^2 / (1 / 3) = 12; nothing measured: infinite
+    assert welch_dof([(1.0, 3), (1.0, 7)]) == pytest.approx(8.4, rel=1e-12)
+    assert welch_dof([(1.0, 3), (1.0, math.inf)]) == pytest.approx(12.0, rel=1e-12)
+    assert welch_dof([(1.0, math.inf), (0.0, 3)]) == math.inf
+
+
+def test_an_interval_is_t_wide_on_the_welch_degrees_of_freedom_of_its_responses():
+    """One parameter pinned by two responses of slope 1 (targets 1, steps 1): the least-squares
+    estimate is their mean, var 0.25 + 0.25 and se 0.7071. One response's se was measured on 4
+    packings (3 dof), the other's is known: Welch gives 0.5^2 / (0.25^2 / 3) = 12 dof, t 2.178813
+    (t table), half-width 1.540658; without degrees of freedom it is 1.959964 x 0.7071."""
+    model = LinearModel({"a": 0.0, "b": 0.0}, {"a": {"sigma_c": 1.0}, "b": {"sigma_c": 1.0}})
+    args = (model, {"sigma_c": 5.0}, ["sigma_c"], {"sigma_c": 1.0}, {"a": 1.0, "b": 1.0},
+            {"a": 1.0, "b": 1.0})
+    lo, hi = uncertainty(*args, response_dof={"a": 3, "b": math.inf})["interval"]["sigma_c"]
+    assert (hi - lo) / 2 == pytest.approx(2.178813 * math.sqrt(0.5), abs=1e-6)
+    lo, hi = uncertainty(*args)["interval"]["sigma_c"]
+    assert (hi - lo) / 2 == pytest.approx(1.959964 * math.sqrt(0.5), abs=1e-6)

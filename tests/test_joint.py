@@ -47,12 +47,14 @@ def test_a_study_with_tests_gives_each_test_its_scene_specimen_loading_and_targe
     assert tests["press"].specimen.width_mm == 20 and tests["split"].specimen.width_mm is None
     # shared sections reach every test
     assert all(t.initial == study.initial and t.steps == study.steps for t in tests.values())
-    values, errors = joint.targets(study)
+    values, errors, dofs = joint.targets(study)
     # a list of specimens' values is their mean with sd / sqrt(n): 0.06 +- 0.01414 / 1.414
     assert values == {"split.peak_load_kN": 7.0, "split.peak_displacement_mm": 0.15,
                       "press.peak_stress_MPa": 30.0, "press.poisson_ratio": pytest.approx(0.06)}
     assert errors["press.poisson_ratio"] == pytest.approx(0.01)
     assert errors["split.peak_load_kN"] == 0.0
+    # two specimens' values measure their se with one degree of freedom; one value's se is known
+    assert dofs["press.poisson_ratio"] == 1 and dofs["split.peak_load_kN"] == float("inf")
 
 
 def _mutated(change):
@@ -250,6 +252,18 @@ def test_a_held_out_crosshead_reading_carries_the_fitted_compliance_s_error(tmp_
     cal.compliance_se = 0.001
     assert cal._combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
     assert cal._combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
+
+
+def test_a_held_out_mean_is_consistent_within_student_s_t_of_its_combined_se(tmp_path, store):
+    """A held-out mean 0.22 kN off an exact target, its se 0.1 kN: on 8 packings (7 dof, t
+    2.3646 from the t table) 0.236 kN covers it; on 100 (t 1.9842) 0.198 kN does not. Two se
+    (0.2 kN), the rule before, would call both inconsistent."""
+    cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
+    assert cal.target["split.peak_load_kN"] == 7.0 and cal.target_se["split.peak_load_kN"] == 0
+    for packings, consistent in ((8, True), (100, False)):
+        held = {"seeds": list(range(1, packings + 1)), "split.peak_load_kN": 7.22,
+                "split.peak_load_se_kN": 0.1}
+        assert cal._consistent(held, "split.peak_load_kN") is consistent, packings
 
 
 COMPLIANT = _mutated(lambda r: (
