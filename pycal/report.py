@@ -274,7 +274,8 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"{hold['error_percent']['load']:.1f} % (load) and "
              f"{hold['error_percent']['displacement']:.1f} % (displacement); "
              f"{'consistent' if hold['consistent'] else 'NOT consistent'} with the target "
-             "within two combined standard errors.", "",
+             "within the 95 % quantile of Student's t (Welch's degrees of freedom) of their "
+             "combined standard error.", "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "

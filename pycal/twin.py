@@ -66,8 +66,11 @@ SMALL_SHARED = {
     "steps": {"E_c": 1.0, "kn_ks": 0.25, "sigma_c": 3.0, "tau_c": 10.0},
     "calibration": {"holdout": 4}}
 SPLITTING = (DECKS / "small" / "study.yaml", ("peak_load_kN", "peak_displacement_mm"), 4)
+# 8 packings a compression point: Poisson's ratio, which alone pins kn_ks, scatters by an sd of
+# about 0.02 a packing, and packings 1-4 spread by only 0.013 and read 0.02 high, so on 4 the
+# kn_ks interval missed the truth in both twins (docs/limits.md "Intervals are statistical")
 COMPRESSION = (DECKS / "small-compression" / "study.yaml",
-               ("peak_stress_MPa", "youngs_modulus_GPa", "poisson_ratio"), 4)
+               ("peak_stress_MPa", "youngs_modulus_GPa", "poisson_ratio"), 8)
 
 
 def small_twins(folder: Path, store: Store, workers: int | None = None) -> dict:

@@ -176,10 +176,11 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
     lo, hi = s["interval"]["E_c"]
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
-    # measured: kn_ks 1.308 against the truth 1.5, its interval [1.189, 1.428] short of it:
-    # Poisson's ratio is concave in kn_ks and the model is linear round kn_ks 1.25, so the
-    # slope it uses is steeper than the truth's (docs/tutorial.md "Joint calibration")
-    assert abs(s["estimate"]["kn_ks"] - SMALL_TRUTH["kn_ks"]) < 0.25, s["estimate"]
+    # measured on 8 compression packings: kn_ks 1.338 [1.072, 1.604] holds the truth 1.5; on 4
+    # it was 1.308 [1.172, 1.445], since packings 1-4 read a higher Poisson's ratio at a given
+    # kn_ks than the truth's 8 and spread less than the population (docs/limits.md)
+    lo, hi = s["interval"]["kn_ks"]
+    assert lo <= SMALL_TRUTH["kn_ks"] <= hi, (s["interval"]["kn_ks"], s["estimate"]["kn_ks"])
     # Poisson's ratio is what pins kn_ks
     kn = max(s["pinning"]["directions"], key=lambda d: abs(_weight(d["combination"], "kn_ks")))
     assert max(kn["pinned_by"], key=kn["pinned_by"].get) == "compression.poisson_ratio"
@@ -192,9 +193,9 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
 def test_at_beta_1_the_two_strengths_are_barely_separable(twins):
     """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
     beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares).
-    Measured: the weakest singular value is 8.4 % of the strongest (0.0296 of 0.351), just
-    above the 5 % rule, so both count as identified, but only with intervals of +-37 %
-    (sigma_c) and +-72 % (tau_c). Those intervals hold the truth. When the UCS was read off
+    Measured: the weakest singular value is 7.7 % of the strongest (0.0129 of 0.168), just
+    above the 5 % rule, so both count as identified, but only with intervals of +-60 %
+    (sigma_c) and +-107 % (tau_c). Those intervals hold the truth. When the UCS was read off
     the columns of a split specimen the weakest was 1.7 %, and neither was identified."""
     s = twins["joint"]
     # below 10 %: a direction this weak is pinned only by the ensembles' noise shrinking
@@ -203,7 +204,7 @@ def test_at_beta_1_the_two_strengths_are_barely_separable(twins):
         lo, hi = s["interval"][p]
         assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
     lo, hi = s["interval"]["tau_c"]
-    assert (hi - lo) / 2 > 0.5 * s["estimate"]["tau_c"]     # measured 0.72 of it
+    assert (hi - lo) / 2 > 0.5 * s["estimate"]["tau_c"]     # measured 1.07 of it
 
 
 def _weight(combination: str, p: str) -> float:
