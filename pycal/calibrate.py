@@ -327,25 +327,25 @@ class Calibration:
                       "by": "interval" if interval > tol * self.target[r] else "tolerance"}
         return out
 
-    def _combined_se(self, result: dict, r: str) -> float:
-        """The standard error of an ensemble mean combined with the target's own, and for a
-        crosshead displacement read with a fitted compliance, with that C's (its se times the
-        mean load: the held-out packings are read with the verified ensemble's C)."""
-        var = (result.get(se_key(r)) or 0.0) ** 2 + self.target_se[r] ** 2
-        if self.compliance_se is not None and r == self.load_keys[1]:
-            var += (self.compliance_se * (result.get(self.load_keys[0]) or 0.0)) ** 2
-        return var ** 0.5
-
-    def _combined_dof(self, result: dict, r: str) -> float:
-        """The Welch degrees of freedom of `_combined_se`: the ensemble's se has n - 1, the
-        target's its own, the fitted compliance's term that of its verified ensemble."""
+    def _se_parts(self, result: dict, r: str) -> list[tuple[float, float]]:
+        """The standard errors an ensemble mean's distance from its target carries, each with
+        its degrees of freedom: the ensemble's own (n - 1), the target's, and for a crosshead
+        displacement read with a fitted compliance, that C's (its se times the mean load: the
+        held-out packings are read with the verified ensemble's C)."""
         n = len(result.get("seeds") or [])
         parts = [(result.get(se_key(r)) or 0.0, n - 1 if n > 1 else math.inf),
                  (self.target_se[r], self.target_dof[r])]
         if self.compliance_se is not None and r == self.load_keys[1]:
             parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
                           self.compliance_dof))
-        return welch_dof(parts)
+        return parts
+
+    def _combined_se(self, result: dict, r: str) -> float:
+        return math.sqrt(sum(se**2 for se, _ in self._se_parts(result, r)))
+
+    def _combined_dof(self, result: dict, r: str) -> float:
+        """The Welch degrees of freedom of `_combined_se`."""
+        return welch_dof(self._se_parts(result, r))
 
     def _consistent(self, result: dict, r: str) -> bool:
         """The held-out mean agrees with the target: within the 95 % quantile of Student's t
