@@ -1,10 +1,11 @@
 """Why some of the demo's verified packings are not valid tests: decks/c35 at the demo's estimate
 (E_c 2.509, kn_ks 0.998, mu 1.24, sigma_c 10.22, tau_c 111.5) on packings 1-32, loaded four
 ways: the shipped loading (40 transit times to the expected peak), at half its speed (80), with
-jaws of 1.25 R instead of ISRM's 1.5 R, and with a 35 mm strip instead of ASTM's 25 mm. For each
-loading: the valid and quasi-static counts, the mean peak and wall, and where the splitting
-cracks started (|y| / R; a valid test starts within 0.5 R), so that an invalid verdict can be
-told apart as inertia (it goes away at half the speed) or as the packing (it does not).
+jaws of 1.25 R instead of ISRM's 1.5 R, and with a 35 mm strip instead of ASTM's 25 mm; and a
+finer packing (radii 0.75-1.5 mm, about 1600 discs) at the same values. For each: the valid
+and quasi-static counts, the mean peak and wall, and where the splitting cracks started
+(|y| / R; a valid test starts within 0.5 R), so that an invalid verdict can be told apart as
+inertia (it goes away at half the speed) or as the packing (it does not).
 
     PYCAL_RUNS=/tmp/validity .venv/bin/python benchmarks/demo_validity.py [--workers 2]
         [--packings 32] [--per-packing]
@@ -24,7 +25,9 @@ ESTIMATE = {"E_c": 2.509, "kn_ks": 0.9981, "mu": 1.24, "sigma_c": 10.22, "tau_c"
 LOADINGS = {"shipped (40 transit times)": [],
             "half the speed (80 transit times)": ["loading.transit_times=80"],
             "jaws 1.25 R": ["loading.jaw_radius_ratio=1.25"],
-            "strip 35 mm wide": ["loading.strip.width_mm=35"]}
+            "strip 35 mm wide": ["loading.strip.width_mm=35"],
+            "finer packing (radii 0.75-1.5 mm)": ["specimen.radius_min_mm=0.75",
+                                                  "specimen.radius_max_mm=1.5"]}
 
 
 def main() -> None:
