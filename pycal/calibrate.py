@@ -40,6 +40,7 @@ from .optimize import (
     Z95,
     LinearModel,
     misfit,
+    packings_dof,
     pinning,
     q95,
     solve,
@@ -332,8 +333,7 @@ class Calibration:
         its degrees of freedom: the ensemble's own (n - 1), the target's, and for a crosshead
         displacement read with a fitted compliance, that C's (its se times the mean load: the
         held-out packings are read with the verified ensemble's C)."""
-        n = len(result.get("seeds") or [])
-        parts = [(result.get(se_key(r)) or 0.0, n - 1 if n > 1 else math.inf),
+        parts = [(result.get(se_key(r)) or 0.0, packings_dof(len(result.get("seeds") or []))),
                  (self.target_se[r], self.target_dof[r])]
         if self.compliance_se is not None and r == self.load_keys[1]:
             parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
@@ -706,7 +706,7 @@ def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float,
     scatter = float(np.std(travel + c * load, ddof=1) / math.sqrt(len(ok))) if len(ok) > 1 else 0
     return {"mm_per_kN": float(c),
             "se_mm_per_kN": math.hypot(scatter, target_se_mm) / float(load.mean()),
-            "dof": welch_dof([(scatter, len(ok) - 1 if len(ok) > 1 else math.inf),
+            "dof": welch_dof([(scatter, packings_dof(len(ok))),
                               (target_se_mm, target_dof)])}
 
 

@@ -182,6 +182,11 @@ def q95(dof: float) -> float:
     return Z95 if math.isinf(dof) else float(student_t.ppf(0.975, max(dof, 1.0)))
 
 
+def packings_dof(n: int) -> float:
+    """The degrees of freedom of an se measured on n packings: n - 1 (one measures none)."""
+    return n - 1 if n > 1 else math.inf
+
+
 def welch_dof(parts) -> float:
     """Welch-Satterthwaite: the degrees of freedom of se^2 = sum se_i^2 for independent
     parts (se_i, dof_i); a known part (dof_i infinite) adds to se but not to the doubt."""
