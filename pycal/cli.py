@@ -355,15 +355,20 @@ def cmd_calibrate(args) -> int:
     return 0 if summary["converged"] else 1
 
 
+def _per_test(members: list[dict], text) -> str:
+    """`text(valid, packings)` for each test's packings among `members` (named in a study with
+    tests), joined; '-' for none."""
+    out = []
+    for t in dict.fromkeys(m.get("test") for m in members):
+        mine = [m for m in members if m.get("test") == t]
+        out.append((f"{t} " if t is not None else "")
+                   + text(sum(m.get("valid") is True for m in mine), len(mine)))
+    return ", ".join(out) or "-"
+
+
 def _valid_counts(members: list[dict]) -> str:
     """'7 of 8', or per test in a study with tests: 'splitting 7 of 8, compression 8 of 8'."""
-    if not members:
-        return "-"
-    tests = list(dict.fromkeys(m.get("test") for m in members))
-    return ", ".join(
-        (f"{t} " if t is not None else "")
-        + f"{sum(m.get('valid') is True for m in members if m.get('test') == t)} of "
-        + f"{sum(m.get('test') == t for m in members)}" for t in tests)
+    return _per_test(members, lambda k, n: f"{k} of {n}")
 
 
 def _valid_fractions(members: list[dict]) -> str:
@@ -371,14 +376,11 @@ def _valid_fractions(members: list[dict]) -> str:
     ran at the estimate, so verified and held out are one sample of the valid fraction."""
     from .validity import fraction_interval
 
-    out = []
-    for t in dict.fromkeys(m.get("test") for m in members):
-        mine = [m for m in members if m.get("test") == t]
-        k = sum(m.get("valid") is True for m in mine)
-        lo, hi = fraction_interval(k, len(mine))
-        out.append((f"{t} " if t is not None else "")
-                   + f"{k / len(mine):.2f} [{lo:.2f}, {hi:.2f}]")
-    return ", ".join(out) or "-"
+    def text(k: int, n: int) -> str:
+        lo, hi = fraction_interval(k, n)
+        return f"{k / n:.2f} [{lo:.2f}, {hi:.2f}]"
+
+    return _per_test(members, text)
 
 
 def cmd_schema(args) -> int:
