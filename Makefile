@@ -1,6 +1,8 @@
 # Two entry points on a fresh machine (Python + pip only):
 #   make demo   installs pycal in .venv and calibrates the shipped C35 study
 #   make test   installs pycal with its test extras in .venv, runs the test suite and builds the docs
+#   make test-fast  the edit-test loop: ruff and the suite without the tests marked slow (about
+#               a minute and a half on 2 cores)
 #   make docs   builds the documentation site into site/ (warnings are errors)
 PY      ?= python3
 VENV    := .venv
@@ -18,12 +20,20 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/pycal calibrate decks/c35/study.yaml --workers 2
 
+# two pytest-xdist workers, one test file each at a time (a file's module fixtures, such as
+# its twins, are computed once); both share one run store (tests/conftest.py)
+PYTEST  := $(BIN)/pytest -q -n 2 --dist loadfile
+
 test: $(STAMP)
 	$(BIN)/ruff check pycal tests benchmarks
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
-	$(BIN)/pytest -q
+	$(PYTEST) --durations=15
+
+test-fast: $(STAMP)
+	$(BIN)/ruff check pycal tests benchmarks
+	$(PYTEST) -m "not slow"
 
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
-.PHONY: install demo test docs
+.PHONY: install demo test test-fast docs

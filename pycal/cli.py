@@ -26,6 +26,11 @@ def _peak_text(result: dict) -> str:
     """A run's (or an ensemble mean's) figures at the peak, in its scene's words."""
     if result.get("peak_load_kN") is None:
         return "no peak"
+    if result.get("scene") == "tension" or result.get("tensile_strength_MPa") is not None:
+        return (f"tensile strength {_num(result['tensile_strength_MPa'])} MPa at "
+                f"{_num(result['peak_displacement_mm'])} mm, E "
+                f"{_num(result['youngs_modulus_GPa'])} GPa, crack at y = "
+                f"{_num(result['crack_y_mm'])} mm")
     if result.get("scene") == "compression" or result.get("peak_stress_MPa") is not None:
         return (f"UCS {_num(result['peak_stress_MPa'])} MPa at axial strain "
                 f"{_num(result['axial_strain_at_peak'])}, E {_num(result['youngs_modulus_GPa'])}"
@@ -49,11 +54,12 @@ def _print_result(name: str, result: dict) -> None:
 
 
 def cmd_run(args) -> int:
+    # the study first: a bad file is refused before LAMMPS, scipy and jinja2 are imported
+    study = load_study(args.study, args.overrides)
     from .ensemble import run_ensemble
     from .run import check_runnable
     from .store import Store
 
-    study = load_study(args.study, args.overrides)
     if study.tests:
         return _run_tests(study, args)
     check_runnable(study)       # refused here (exit 2), not as a failed member in the pool
@@ -86,7 +92,13 @@ def _print_ensemble(study, result: dict) -> None:
               + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
               + f"  {m['run_dir']}")
     cov = result["peak_load_cov"]
-    if study.scene == "compression":
+    if study.scene == "tension":
+        figures = (f"tensile strength {_num(result['tensile_strength_MPa'])} +- "
+                   f"{_num(result['tensile_strength_se_MPa'])} MPa (se; CoV "
+                   f"{'-' if cov is None else format(cov, '.0%')}), E "
+                   f"{_num(result['youngs_modulus_GPa'])} +- "
+                   f"{_num(result['youngs_modulus_se_GPa'])} GPa")
+    elif study.scene == "compression":
         figures = (f"UCS {_num(result['peak_stress_MPa'])} +- "
                    f"{_num(result['peak_stress_se_MPa'])} MPa (se; CoV "
                    f"{'-' if cov is None else format(cov, '.0%')}), E "
@@ -139,6 +151,7 @@ def _num(v) -> str:
 
 
 def cmd_render(args) -> int:
+    study = load_study(args.study, args.overrides)
     from .lammps_env import lmp_command
     from .render import BONDS_NAME, DATA_NAME
     from .run import check_runnable
@@ -146,7 +159,6 @@ def cmd_render(args) -> int:
     from .specimen import load_packing
     from .store import Store
 
-    study = load_study(args.study, args.overrides)
     check_runnable(study)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
@@ -170,10 +182,10 @@ def _sweep_table(study, store) -> Path:
 
 
 def cmd_sweep(args) -> int:
+    study = _single_test(load_study(args.study), "sweep")
     from .store import Store
     from .sweep import sweep
 
-    study = _single_test(load_study(args.study), "sweep")
     if not study.swept():
         raise StudyError(study.path, "steps", "no parameter to sweep: give steps")
     path, rows = sweep(study, Store(), workers=args.workers, scheduler=args.scheduler)
@@ -202,9 +214,9 @@ def _fit_for(study, results: str | None):
 
 
 def cmd_fit(args) -> int:
+    study = _single_test(load_study(args.study), "fit")
     from .fit import write_fit
 
-    study = _single_test(load_study(args.study), "fit")
     fit, source = _fit_for(study, args.results)
     out = write_fit(fit, study.swept(), source.parent / "fit")
     if args.json:
@@ -217,10 +229,10 @@ def cmd_fit(args) -> int:
 
 
 def cmd_optimize(args) -> int:
+    study = _single_test(load_study(args.study), "optimize")
     from .fit import load_fit_json
     from .optimize import LinearModel, estimate_markdown, solve
 
-    study = _single_test(load_study(args.study), "optimize")
     if study.target is None:
         raise StudyError(study.path, "target", "missing: optimize needs target.peak_load_kN "
                                                "and target.peak_displacement_mm")
@@ -267,12 +279,12 @@ def _estimate_folder(fit, study) -> Path:
 
 
 def cmd_calibrate(args) -> int:
+    study = load_study(args.study)
     from .calibrate import Calibration, CalibrationStopped, runs_text
     from .report import compliance_text, write_report, write_stopped
     from .run import run_state
     from .store import Store, state_hash
 
-    study = load_study(args.study)
     store = Store()
     cal = Calibration(study, store, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.json)
@@ -391,10 +403,10 @@ def cmd_schema(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    study = _single_test(load_study(args.study, args.overrides), "bench")
     from .bench import bench
     from .store import Store
 
-    study = _single_test(load_study(args.study, args.overrides), "bench")
     folder = bench(study, Store(), quick=args.quick, workers=args.workers)
     print((folder / "bench.md").read_text())
     print(f"tables and plot: {folder / 'bench.md'}, {folder / 'bench.csv'}, "

@@ -22,7 +22,11 @@ value of DESIGN.md's mapping:
          rectangle between lubricated platens, shear springs on: the lattice's
          E = 2 sqrt(3) k_n (k_n + k_s) / (t (3 k_n + k_s)) and nu = (k_n - k_s) / (3 k_n + k_s)
          with k_n = k_r = E_c t and k_s = k_n / kn_ks (affine strain of the lattice; the discs
-         do not turn, since the shear springs' moments on each disc cancel by symmetry).
+         do not turn, since the shear springs' moments on each disc cancel by symmetry);
+- tension chains: two bonded chains in the tension scene, their end discs glued to its grips,
+         carry k = 2 E_c t / (discs - 1) and peak at 2 sigma_c A;
+- tension lattice: the compression lattice in the tension scene at kn_ks 1 (nu = 0): E =
+         sqrt(3) E_c, the compression scene's.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compression
+from . import __version__, compression, tension
 from .curve import read_curve
 from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
@@ -353,12 +357,9 @@ def lattice_elastic(kn_ks: float) -> tuple[float, float]:
     return 2 * math.sqrt(3) * (1 + ks) / (3 + ks), (1 - ks) / (3 + ks)
 
 
-def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
-                        radius=1.0e-3, strain=2e-4) -> list[Check]:
-    """A triangular-lattice rectangle (rows of `columns` equal discs, alternate rows offset by
-    a radius) in the compression scene, lubricated platens, unbreakable bonds: the secant
-    modulus and Poisson's ratio its reader gives, against the lattice's (kn_ks as given)."""
-    micro = replace(micro, sigma_c=1e6, tau_c=1e6)
+def _lattice_packing(columns: int, rows: int, radius: float) -> Packing:
+    """A triangular-lattice rectangle about the origin: rows of `columns` equal discs, alternate
+    rows offset by a radius, every touching pair bonded."""
     pts = [((2 * i + (j % 2)) * radius, j * math.sqrt(3) * radius)
            for j in range(rows) for i in range(columns)]
     x = np.array(pts)
@@ -366,31 +367,56 @@ def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=3
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     ii, jj = np.nonzero(np.triu(np.abs(d - 2 * radius) < 1e-9 * radius, 1))
     width, height = (2 * columns + 1) * radius, (rows - 1) * math.sqrt(3) * radius + 2 * radius
-    packing = Packing(x_m=x, r_m=np.full(len(x), radius), bonds=np.c_[ii, jj],
-                      disc_radius_m=0.1, thickness_m=THICKNESS_M, porosity_target=0.0,
-                      removed_floaters=0, width_m=width, height_m=height)
-    steps = 40000
-    dt = 0.5 * math.sqrt(2400.0 * THICKNESS_M * math.pi * radius**2
-                         / (2 * micro.E_c * 1e9 * THICKNESS_M * max(1.0, 3.0 / micro.kn_ks)))
-    study = Study(
-        path=Path("mapping"), name="lattice", scene="compression",
-        specimen=Specimen(width_mm=width * 1e3, height_mm=height * 1e3,
-                          thickness_mm=THICKNESS_M * 1e3, radius_min_mm=radius * 1e3,
-                          radius_max_mm=radius * 1e3),
-        loading=Loading(platens="flat", platen_friction=0.0,
-                        platen_speed_m_s=strain * height / (steps * dt),
-                        max_displacement_mm=strain * height * 1e3),
+    return Packing(x_m=x, r_m=np.full(len(x), radius), bonds=np.c_[ii, jj],
+                   disc_radius_m=0.1, thickness_m=THICKNESS_M, porosity_target=0.0,
+                   removed_floaters=0, width_m=width, height_m=height)
+
+
+def _rectangle_study(scene: str, packing: Packing, micro: Microparameters, speed_m_s: float,
+                     max_mm: float, **loading) -> Study:
+    """A rectangle scene's study for a hand-made packing, at a set bearing speed."""
+    return Study(
+        path=Path("mapping"), name=f"{scene}-check", scene=scene,
+        specimen=Specimen(width_mm=packing.width_m * 1e3, height_mm=packing.height_m * 1e3,
+                          thickness_mm=THICKNESS_M * 1e3,
+                          radius_min_mm=float(packing.r_m.min()) * 1e3,
+                          radius_max_mm=float(packing.r_m.max()) * 1e3),
+        loading=Loading(platens="flat", platen_speed_m_s=speed_m_s, max_displacement_mm=max_mm,
+                        **loading),
         numerics=replace(Numerics(), local_damping=0.7, output_every=200),
         initial=micro)
-    compression.render_deck(study, packing, folder)
-    outcome, message = execute(folder, 600.0, deck=compression.DECK_NAME)
+
+
+def _run_scene(folder: Path, study: Study, packing: Packing, module) -> np.ndarray:
+    """`module`'s deck (compression or tension) for `packing`, run; its curve."""
+    module.render_deck(study, packing, folder)
+    outcome, message = execute(folder, 600.0, deck=module.DECK_NAME)
     if outcome != "done":
-        raise RuntimeError(f"mapping check compression lattice failed: {message}")
+        raise RuntimeError(f"mapping check {study.name} failed: {message}")
+    return read_curve(folder)
+
+
+def _lattice_dt(micro: Microparameters, radius: float) -> float:
+    return 0.5 * math.sqrt(2400.0 * THICKNESS_M * math.pi * radius**2
+                           / (2 * micro.E_c * 1e9 * THICKNESS_M * max(1.0, 3.0 / micro.kn_ks)))
+
+
+def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
+                        radius=1.0e-3, strain=2e-4) -> list[Check]:
+    """A triangular-lattice rectangle (rows of `columns` equal discs, alternate rows offset by
+    a radius) in the compression scene, lubricated platens, unbreakable bonds: the secant
+    modulus and Poisson's ratio its reader gives, against the lattice's (kn_ks as given)."""
+    micro = replace(micro, sigma_c=1e6, tau_c=1e6)
+    packing = _lattice_packing(columns, rows, radius)
+    steps, height = 40000, packing.height_m
+    dt = _lattice_dt(micro, radius)
+    study = _rectangle_study("compression", packing, micro, strain * height / (steps * dt),
+                             strain * height * 1e3, platen_friction=0.0)
+    curve = _run_scene(folder, study, packing, compression)
     # the section: an infinite lattice has 2 bonds across a horizontal cut per 2 R of width;
     # rows of `columns` discs, alternately offset, have 2 columns - 1 of them, so the section
     # is (2 columns - 1) R t (the outline's (2 columns + 1) R holds two half-empty edges)
-    figures = compression.elastic_figures(read_curve(folder),
-                                          (2 * columns - 1) * radius * THICKNESS_M)
+    figures = compression.elastic_figures(curve, (2 * columns - 1) * radius * THICKNESS_M)
     e_ratio, nu = lattice_elastic(micro.kn_ks)
     return [Check(f"compression lattice, kn_ks {micro.kn_ks:g}: E = 2 sqrt(3) E_c (1 + 1/k) / "
                   "(3 + 1/k)", figures["youngs_modulus_GPa"], e_ratio * micro.E_c, "GPa"),
@@ -398,6 +424,59 @@ def compression_lattice(folder: Path, micro: Microparameters, columns=16, rows=3
                   figures["poisson_ratio"], nu, "-")]
 
 
+def tension_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
+                    radius=1.0e-3, strain=2e-4) -> list[Check]:
+    """The same lattice rectangle in the tension scene, its end rows glued to the grips,
+    unbreakable bonds, at kn_ks 1 (nu = 0: the grips' sideways clamp then constrains nothing):
+    the secant modulus and Poisson's ratio its reader gives, against the lattice's sqrt(3) E_c
+    and 0 (the compression scene reads the same lattice's, `compression_lattice`)."""
+    micro = replace(micro, kn_ks=1.0, sigma_c=1e6, tau_c=1e6)
+    packing = _lattice_packing(columns, rows, radius)
+    steps, height = 40000, packing.height_m
+    dt = _lattice_dt(micro, radius)
+    # grips of three rows at each end (centres within 3 row spacings of the outline's end)
+    grip_mm = (1.0 + 2.5 * math.sqrt(3)) * radius * 1e3
+    study = _rectangle_study("tension", packing, micro, strain * height / (steps * dt),
+                             strain * height * 1e3, grip_length_mm=grip_mm)
+    curve = _run_scene(folder, study, packing, tension)
+    figures = compression.elastic_figures(curve, (2 * columns - 1) * radius * THICKNESS_M)
+    e_ratio, nu = lattice_elastic(1.0)
+    return [Check("tension lattice, kn_ks 1: E = sqrt(3) E_c", figures["youngs_modulus_GPa"],
+                  e_ratio * micro.E_c, "GPa"),
+            Check("tension lattice, kn_ks 1: nu = 0", figures["poisson_ratio"], nu, "-")]
+
+
+def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3) -> list[Check]:
+    """Two parallel chains of `discs` bonded discs (a gap of one radius between them, so they
+    never touch), their end discs glued to the tension scene's grips: pulled apart, the grips
+    carry k = 2 E_c t / (discs - 1) (each chain's discs - 1 bonds of k_r = E_c A / 2r = E_c t
+    in series) until the bonds break at F_rc = sigma_c A each (A = 2 r t): a peak of
+    2 sigma_c A. (Two chains, not one: the lateral gauge needs two sides.)"""
+    ys = (np.arange(discs) - (discs - 1) / 2) * 2 * radius
+    x = np.vstack([np.c_[np.full(discs, sign * 1.5 * radius), ys] for sign in (-1, 1)])
+    bonds = np.array([(c * discs + k, c * discs + k + 1) for c in (0, 1)
+                      for k in range(discs - 1)])
+    packing = Packing(x_m=x, r_m=np.full(len(x), radius), bonds=bonds, disc_radius_m=0.1,
+                      thickness_m=THICKNESS_M, porosity_target=0.0, removed_floaters=0,
+                      width_m=5 * radius, height_m=discs * 2 * radius)
+    k_chain = micro.E_c * 1e9 * THICKNESS_M / (discs - 1)
+    area = 2 * radius * THICKNESS_M
+    break_m = micro.sigma_c * 1e6 * area / k_chain
+    steps = 40000
+    dt = 0.5 * math.sqrt(2400.0 * THICKNESS_M * math.pi * radius**2
+                         / (2 * micro.E_c * 1e9 * THICKNESS_M * max(1.0, 3.0 / micro.kn_ks)))
+    study = _rectangle_study("tension", packing, micro, break_m / (steps * dt),
+                             2 * break_m * 1e3, grip_length_mm=1.5 * radius * 1e3)
+    curve = _run_scene(folder, study, packing, tension)
+    peak = int(np.argmax(curve[:, 1]))
+    rising = (curve[:, 0] > 0.1 * break_m * 1e3) & (curve[:, 0] < 0.6 * break_m * 1e3)
+    slope = np.polyfit(curve[rising, 0] * 1e-3, curve[rising, 1] * 1e3, 1)[0]
+    return [Check("tension chains: stiffness 2 E_c t / (discs - 1)", float(slope), 2 * k_chain,
+                  "N/m"),
+            Check("tension chains: peak 2 sigma_c A", float(curve[peak, 1] * 1e3),
+                  2 * micro.sigma_c * 1e6 * area, "N")]
+
+
 # every check, in the order of docs/model.md's table (benchmarks/mapping_checks.py prints them all)
 ALL_CHECKS = (pull_pair, shear_pair, bend_pair, pull_bend_pair, press_pair, slide_pair,
-              press_wall, press_strip, lattice_strip)
+              press_wall, press_strip, lattice_strip, tension_chains)

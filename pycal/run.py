@@ -59,6 +59,8 @@ def run_state(study: Study) -> dict:
         numerics.pop(key)
     loading = asdict(study.loading)
     loading.pop("machine_compliance_mm_per_kN")     # applied when a run is read, not run
+    if loading["grip_length_mm"] is None:           # not a tension test's: keys stay as they were
+        loading.pop("grip_length_mm")
     return {"scene": study.scene, "scene_constants": scene_of(study).constants,
             "specimen": specimen_hash(study.specimen),
             "density_kg_m3": study.specimen.density_kg_m3,

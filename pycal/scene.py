@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import brazilian, compression, render
+from . import brazilian, compression, render, tension
 from .study import Study, unit_key
 
 
@@ -60,7 +60,18 @@ COMPRESSION = Scene(
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
     templates=(compression.TEMPLATE, *SHARED_TEMPLATES),
     failed_early=compression.split_open)
-SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION)}
+TENSION = Scene(
+    name="tension", deck_name=tension.DECK_NAME, template=tension.TEMPLATE,
+    render=tension.render_deck, curve_columns=tension.CURVE_COLUMNS,
+    read_result=tension.read_result,
+    quantities=("peak_load_kN", "peak_displacement_mm", "tensile_strength_MPa",
+                "youngs_modulus_GPa", "poisson_ratio", "crack_y_mm", "coordination"),
+    constants={k: getattr(tension, k) for k in (
+        "STRAIN_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_HEIGHT",
+        "GRIP_OVER_HEIGHT", "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
+        "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
+    templates=(tension.TEMPLATE, *SHARED_TEMPLATES))
+SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION)}
 
 
 def scene_of(study: Study) -> Scene:

@@ -22,7 +22,8 @@ PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
 # has none, which is beta = 1)
 PARAMETER_DEFAULTS = {"beta": 1.0}
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
-SCENES = ("brazilian", "compression")      # the lab tests pycal simulates (scene.py)
+SCENES = ("brazilian", "compression", "tension")   # the lab tests pycal simulates (scene.py)
+RECTANGLE_SCENES = ("compression", "tension")       # their specimen is a rectangle
 COMPLIANCE_MODES = ("given", "fit")
 DESIGNS = ("paper", "cheap")               # calibration.design: the sweep's state points
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
@@ -70,10 +71,10 @@ class Specimen:
                                 nonnegative=True, hi=1.0)
     ensemble: int = key(1, "packings per state point: seeds seed .. seed + N - 1", "-",
                         integer=True, lo=1, hi=64)
-    width_mm: float | None = key(None, "a rectangle's width (scene: compression) instead of "
-                                 "the disc", "mm", positive=True)
-    height_mm: float | None = key(None, "a rectangle's height (scene: compression)", "mm",
-                                  positive=True)
+    width_mm: float | None = key(None, "a rectangle's width (scene: compression or tension) "
+                                 "instead of the disc", "mm", positive=True)
+    height_mm: float | None = key(None, "a rectangle's height (scene: compression or tension)",
+                                  "mm", positive=True)
 
 
 PLATENS = ("jaws", "flat")
@@ -117,6 +118,9 @@ class Loading:
                                               "the platens' displacement is the bearings' "
                                               "travel plus C F (read off, not run)", "mm/kN",
                                               nonnegative=True)
+    grip_length_mm: float | None = key(None, "tension: the length of each end glued to a rigid "
+                                       "grip; none: a tenth of the height", "mm",
+                                       positive=True)
 
 
 @dataclass(frozen=True)
@@ -251,7 +255,7 @@ class Study:
     constraints: tuple = ()
     target: Target | None = None
     calibration: Calibration = Calibration()
-    scene: str = "brazilian"          # brazilian | compression
+    scene: str = "brazilian"          # brazilian | compression | tension
     tests: tuple = ()                 # several tests of one material: ((name, Study), ...),
                                       # each with its own scene, specimen, loading and target;
                                       # empty for a single-test study (this study is the test)
@@ -360,8 +364,8 @@ def _section(file, name, raw):
 
 # the compression scene's loading rate: 160 transit times of the specimen's height (at 40 the
 # platens' loads differed by 23 % at the peak on a 40 x 80 mm rectangle, docs/model.md
-# "Compression")
-COMPRESSION_TRANSIT_TIMES = 160.0
+# "Compression"); the tension scene's the same (docs/model.md "Direct tension")
+RECTANGLE_TRANSIT_TIMES = 160.0
 
 
 def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loading: dict):
@@ -375,21 +379,32 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
         if loading.platen_friction is not None:
             raise StudyError(file, "loading.platen_friction", "only the compression scene "
                              "takes it (the Brazilian bearings' friction is mu)")
+    if scene != "tension" and loading.grip_length_mm is not None:
+        raise StudyError(file, "loading.grip_length_mm", "only the tension scene has grips")
+    if scene == "brazilian":
         return specimen, loading
     for key in ("width_mm", "height_mm"):
         if getattr(specimen, key) is None:
-            raise StudyError(file, f"specimen.{key}", "missing required key: a compression "
+            raise StudyError(file, f"specimen.{key}", f"missing required key: a {scene} "
                              "specimen is a rectangle")
     if loading.strip is not None:
-        raise StudyError(file, "loading.strip", "the compression scene has no packing strips")
+        raise StudyError(file, "loading.strip", f"the {scene} scene has no packing strips")
     if loading.machine_compliance_mm_per_kN:
-        raise StudyError(file, "loading.machine_compliance_mm_per_kN", "the compression "
+        raise StudyError(file, "loading.machine_compliance_mm_per_kN", f"the {scene} "
                          "scene reads its strain on the specimen, not through a crosshead")
     if raw_loading.get("platens", "flat") != "flat":
-        raise StudyError(file, "loading.platens", "a compression test is loaded by flat "
-                         f"platens, got {raw_loading['platens']!r}")
+        raise StudyError(file, "loading.platens", f"a {scene} test is loaded by flat "
+                         f"platens or grips, got {raw_loading['platens']!r}")
+    if scene == "tension":
+        if loading.platen_friction is not None:
+            raise StudyError(file, "loading.platen_friction", "the tension scene has grips, "
+                             "not platens")
+        if loading.grip_length_mm is not None and 4 * loading.grip_length_mm >= \
+                specimen.height_mm:
+            raise StudyError(file, "loading.grip_length_mm", f"{loading.grip_length_mm:g} mm "
+                             "grips leave less than half the height free")
     transit = (loading.transit_times if "transit_times" in raw_loading
-               else COMPRESSION_TRANSIT_TIMES)
+               else RECTANGLE_TRANSIT_TIMES)
     return specimen, replace(loading, platens="flat", transit_times=transit)
 
 
@@ -553,8 +568,10 @@ def _target_value(file, key, raw, sd_raw, sd_key) -> tuple[float, float]:
 TARGET_QUANTITIES = {
     "brazilian": ("peak_load_kN", "peak_displacement_mm", "lateral_expansion_mm"),
     "compression": ("peak_stress_MPa", "axial_strain_at_peak", "youngs_modulus_GPa",
-                    "poisson_ratio")}
-REQUIRED_TARGETS = {"brazilian": ("peak_load_kN", "peak_displacement_mm"), "compression": ()}
+                    "poisson_ratio"),
+    "tension": ("tensile_strength_MPa", "youngs_modulus_GPa", "poisson_ratio")}
+REQUIRED_TARGETS = {"brazilian": ("peak_load_kN", "peak_displacement_mm"), "compression": (),
+                    "tension": ()}
 # what each target quantity is (its unit is the key's last part); each may be a value or a list
 # of specimens' values, with the lab's scatter under unit_key(q, "sd")
 TARGET_DOCS = {
@@ -563,8 +580,9 @@ TARGET_DOCS = {
     "lateral_expansion_mm": "the horizontal diameter's change at mid-height, at the peak",
     "peak_stress_MPa": "compression: the UCS",
     "axial_strain_at_peak": "compression: the gauge strain at the peak",
-    "youngs_modulus_GPa": "compression: the secant modulus to half the peak",
-    "poisson_ratio": "compression: lateral over axial strain to half the peak"}
+    "youngs_modulus_GPa": "compression or tension: the secant modulus to half the peak",
+    "poisson_ratio": "compression or tension: lateral over axial strain to half the peak",
+    "tensile_strength_MPa": "tension: the direct tensile strength, peak load over W t"}
 CURVE_DOCS = {
     "displacement": "which displacement the lab read: specimen (the disc's own) or platens "
                     "(the crosshead, strips and machine compliance included)",
@@ -769,10 +787,10 @@ def _test(path: Path, raw: dict) -> dict:
         raise StudyError(path, "specimen.radius_min_mm", "radius range is backwards: "
                          f"radius_min_mm {specimen.radius_min_mm} > radius_max_mm "
                          f"{specimen.radius_max_mm}")
-    smallest = min(specimen.width_mm, specimen.height_mm) if scene == "compression" else \
-        specimen.diameter_mm
+    rectangle = scene in RECTANGLE_SCENES
+    smallest = min(specimen.width_mm, specimen.height_mm) if rectangle else specimen.diameter_mm
     if specimen.radius_max_mm * 4 > smallest:
-        what = "width_mm and height_mm" if scene == "compression" else "diameter_mm"
+        what = "width_mm and height_mm" if rectangle else "diameter_mm"
         raise StudyError(path, "specimen.radius_max_mm", f"particles too large for the "
                          f"specimen (need {what} >= 4 radius_max_mm)")
     if loading.strip is not None and loading.strip.width_mm > specimen.diameter_mm:

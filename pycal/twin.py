@@ -21,10 +21,12 @@ TRUTH_SEED = 101        # the truth's packings: seeds 101 .., far from any calib
 
 
 def truth_values(deck: Path, truth: dict, quantities: tuple, store: Store, packings: int = 8,
-                 workers: int | None = None) -> dict:
-    """Each quantity's values on `packings` packings of `deck`'s specimen at the truth."""
+                 workers: int | None = None, loading: dict | None = None) -> dict:
+    """Each quantity's values on `packings` packings of `deck`'s specimen at the truth (its
+    loading with `loading`'s keys changed)."""
     study = load_study(deck).with_microparameters(**truth)
-    study = replace(study, specimen=replace(study.specimen, seed=TRUTH_SEED, ensemble=packings))
+    study = replace(study, specimen=replace(study.specimen, seed=TRUTH_SEED, ensemble=packings),
+                    loading=replace(study.loading, **(loading or {})))
     result = run_ensemble(study, store, workers=workers, progress=False)
     if result["status"] != "ok":
         raise RuntimeError(f"the truth run of {deck} ended {result['status']}: "
@@ -35,16 +37,19 @@ def truth_values(deck: Path, truth: dict, quantities: tuple, store: Store, packi
 def write_twin(folder: Path, name: str, tests: dict, truth: dict, shared: dict, store: Store,
                packings: int = 8, workers: int | None = None) -> Path:
     """A study whose targets are the truth's values. `tests`: test name -> (deck, target
-    quantities, ensemble size); one test makes a single-test study, several a `tests:` one.
-    `shared`: the study's initial, steps, fixed, constraints and calibration sections."""
+    quantities, ensemble size[, loading keys changed from the deck's]); one test makes a
+    single-test study, several a `tests:` one. `shared`: the study's initial, steps, fixed,
+    constraints and calibration sections."""
     sections = {}
-    for test, (deck, quantities, ensemble) in tests.items():
+    for test, (deck, quantities, ensemble, *changed) in tests.items():
         raw = yaml.safe_load(Path(deck).read_text())
+        loading = {**(raw.get("loading") or {}), **(changed[0] if changed else {})}
         sections[test] = {
             "scene": raw.get("scene", "brazilian"),
             "specimen": {**raw["specimen"], "ensemble": ensemble},
-            "loading": raw.get("loading") or {},
-            "target": truth_values(Path(deck), truth, quantities, store, packings, workers)}
+            "loading": loading,
+            "target": truth_values(Path(deck), truth, quantities, store, packings, workers,
+                                   changed[0] if changed else None)}
         numerics = raw.get("numerics") or {}
     study = {"name": name, "numerics": numerics, **shared}
     if len(sections) == 1:
@@ -73,12 +78,25 @@ COMPRESSION = (DECKS / "small-compression" / "study.yaml",
                ("peak_stress_MPa", "youngs_modulus_GPa", "poisson_ratio"), 8)
 
 
-def small_twins(folder: Path, store: Store, workers: int | None = None) -> dict:
-    """The Brazilian-only twin and the Brazilian-plus-compression twin: name -> study path."""
+# the test suite's twins (tests/test_joint.py): the same secret parameters at 40 % of the wall
+# (234 s against 567 s on 2 cores): the cheap sweep design (X0 +- one step: 9 state points, not
+# 17) and the rectangle at 80 transit times, not 160 (its truth too, so the twin stays one
+# model); docs/limits.md gives both pairs' figures
+SUITE_SHARED = {**SMALL_SHARED, "calibration": {**SMALL_SHARED["calibration"],
+                                                "design": "cheap"}}
+SUITE_COMPRESSION = (*COMPRESSION, {"transit_times": 80.0})
+
+
+def small_twins(folder: Path, store: Store, workers: int | None = None,
+                suite: bool = False) -> dict:
+    """The Brazilian-only twin and the Brazilian-plus-compression twin: name -> study path
+    (`suite`: the test suite's cheaper twins)."""
+    shared = SUITE_SHARED if suite else SMALL_SHARED
+    compression = SUITE_COMPRESSION if suite else COMPRESSION
     return {
         "brazilian": write_twin(Path(folder) / "brazilian", "twin-brazilian",
-                                {"splitting": SPLITTING}, SMALL_TRUTH, SMALL_SHARED, store,
+                                {"splitting": SPLITTING}, SMALL_TRUTH, shared, store,
                                 workers=workers),
         "joint": write_twin(Path(folder) / "joint", "twin-joint",
-                            {"splitting": SPLITTING, "compression": COMPRESSION}, SMALL_TRUTH,
-                            SMALL_SHARED, store, workers=workers)}
+                            {"splitting": SPLITTING, "compression": compression}, SMALL_TRUTH,
+                            shared, store, workers=workers)}

@@ -1,5 +1,6 @@
-"""Shared fixtures: one run store per test session, and the small disc run once; and the one
-reader of a run's curve.csv by its column names."""
+"""Shared fixtures: one run store per test session (per pytest-xdist worker), and the small disc
+run once; the one reader of a run's curve.csv by its column names; and the heavy test files
+first, so that two workers finish together."""
 
 from __future__ import annotations
 
@@ -31,6 +32,9 @@ def curve_columns(run_dir: str) -> dict[str, np.ndarray]:
 
 @pytest.fixture(scope="session")
 def store_root(tmp_path_factory) -> Path:
+    """The session store. Under pytest-xdist (`make test` runs two workers, one test file each
+    at a time) each worker has its own, so a test that checks that bad input wrote nothing sees
+    only its own worker's runs."""
     root = tmp_path_factory.mktemp("runs")
     os.environ["PYCAL_RUNS"] = str(root)     # the CLI in subprocesses uses the same store
     return root
@@ -59,3 +63,17 @@ def pycal(*args, cwd=ROOT, check=False) -> subprocess.CompletedProcess:
     if check and proc.returncode != 0:
         raise AssertionError(f"pycal {' '.join(map(str, args))} failed:\n{proc.stderr}")
     return proc
+
+
+# the files whose tests take longest (the suite's twins, the calibrations, the README's tours)
+# start first: `--dist loadfile` hands out files in collection order, and a long file last
+# would leave one worker idle while the other runs it
+HEAVY_FIRST = ("test_joint.py", "test_calibrate.py", "test_readme.py", "test_jump_battery.py",
+               "test_hard_cases.py")
+
+
+def pytest_collection_modifyitems(items):
+    def rank(item):
+        name = item.path.name
+        return HEAVY_FIRST.index(name) if name in HEAVY_FIRST else len(HEAVY_FIRST)
+    items.sort(key=rank)          # stable: each file keeps its own order

@@ -217,6 +217,7 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
     assert np.loadtxt(tmp_path / "deck" / "curve.txt")[:, 1].max() > 1.5 * ours[:, 1].max()
 
 
+@pytest.mark.slow
 def test_the_moment_factor_is_bit_identical_at_1_and_lmp_var_beta_reaches_every_bond(
         small_result, store, tmp_path):
     """At beta 1 the deck gives the same curve, bit for bit, as the same deck with the bending
@@ -332,6 +333,7 @@ STRIP_SET = ("--set", "loading.strip.thickness_mm=1", "--set", "loading.strip.wi
              "--set", "loading.strip.modulus_GPa=0.27")
 
 
+@pytest.mark.slow
 def test_a_strip_deck_runs_with_plain_lammps_and_its_modulus_is_live(store_root, tmp_path):
     """The small disc with packing strips (1 mm x 10 mm, 0.27 GPa): pycal's run and the
     rendered deck under plain lmp give the same curve, and `-var strip_modulus` reaches every

@@ -50,6 +50,7 @@ def _error_percent(result, target):
     return {r: abs(result[r] - target[r]) / target[r] * 100 for r in RESPONSES}
 
 
+@pytest.mark.slow
 def test_twin_experiment_recovers_the_target(tmp_path, store):
     target = _single_truth(store)
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "kn_ks": 0.1, "sigma_c": 20.0,
@@ -67,6 +68,7 @@ def test_twin_experiment_recovers_the_target(tmp_path, store):
     assert summary["runs"] <= 30
 
 
+@pytest.mark.slow
 def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
     """At a tolerance of 0.5 % the first estimate is not good enough: the secant iterations
     must then find a better point, and the history must show it (errors recomputed)."""
@@ -94,6 +96,7 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
             assert abs(s.x[p] - best_before.x[p]) <= steps[p] * (1 + 1e-9), (p, s.x, best_before.x)
 
 
+@pytest.mark.slow
 def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_path, store):
     """The target is the mean of packings 11-14 at known parameters; the calibration runs on
     packings 1-4 and holds out 5-8. The known E_c and sigma_c must lie in their 95 %
@@ -134,6 +137,7 @@ def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_pa
     assert min(stiff["singular_values"]) > min(summary["singular_values"])
 
 
+@pytest.mark.slow
 def test_cli_calibrate_exits_0_when_it_converges_and_writes_the_report(tmp_path, store_root):
     target = _single_truth(Store(store_root))
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0})
@@ -204,6 +208,7 @@ def test_constraints_no_positive_values_can_hold_are_the_files_fault(tmp_path, s
     assert sorted(p.name for p in store_root.iterdir()) == before
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_table_as_the_local_pool(tmp_path):
     from dask import distributed
 
@@ -273,6 +278,7 @@ def test_cli_calibrate_with_require_valid_exits_1_on_an_invalid_estimate(tmp_pat
         assert "require_valid" in proc.stderr
 
 
+@pytest.mark.slow
 def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     """calibration.local_slopes: after the estimate, one more sweep round the estimate itself
     (half the steps), and the intervals stand on it: the last fit is centred on the verified

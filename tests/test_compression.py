@@ -85,6 +85,7 @@ def test_a_compression_run_reports_what_its_curve_and_packing_say(study, result,
     assert result["broken_tensile"] + result["broken_shear"] == len(cracks)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kn_ks", [1.0, 2.5])
 def test_the_scene_reads_a_lattice_rectangle_s_modulus_and_poisson_ratio(tmp_path, kn_ks):
     """The scene's own deck and reader on a triangular lattice between lubricated platens give
@@ -112,6 +113,7 @@ def test_compressive_strength_scales_with_the_strengths_at_a_fixed_e_c_over_sigm
         assert b["poisson_ratio"] == pytest.approx(a["poisson_ratio"], rel=0.002)
 
 
+@pytest.mark.slow
 def test_lubricated_platens_give_a_lower_strength_than_frictional_ones(study, store):
     """Friction at the platens confines the ends (a lab lubricates them to remove that)."""
     four = replace(study.specimen, ensemble=4)

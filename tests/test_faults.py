@@ -89,6 +89,7 @@ def _kill_first_worker(store_root: Path, killed: list, stop: threading.Event):
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 def test_worker_killed_mid_run_is_reported_and_recomputed(tmp_path):
     study = load_study(_slow_study(tmp_path))
     store = Store(tmp_path / "runs")
@@ -109,6 +110,7 @@ def test_worker_killed_mid_run_is_reported_and_recomputed(tmp_path):
     assert sum(not r["cached"] for r in again) == 1      # only the killed run is recomputed
 
 
+@pytest.mark.slow
 def test_driver_killed_mid_sweep_resumes_without_loss(tmp_path, store_root):
     path = _slow_study(tmp_path, name="resume")
     root = tmp_path / "runs"

@@ -54,6 +54,7 @@ def test_edge_of_the_accepted_range_runs_ok_and_quasi_static(grid, case):
     assert result["quasi_static"] is True, result["invalid_reason"]
 
 
+@pytest.mark.slow
 def test_frictionless_contacts_need_a_slower_rate_and_are_flagged_until_then(small_study,
                                                                              store):
     """mu = 0: nothing damps sliding between discs whose bonds broke, so their kinetic energy,
@@ -134,6 +135,7 @@ def test_ten_times_smaller_particles_are_refused_past_the_limit(store_root):
     assert "max_particles" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_finer_particles_within_the_limit_run(store_root):
     # half the radii, four times the particles (about 570): under the limit, so it runs
     proc = pycal("run", SMALL, "--json", "--set", "specimen.radius_min_mm=0.375",
@@ -143,6 +145,7 @@ def test_finer_particles_within_the_limit_run(store_root):
     assert result["status"] == "ok" and result["particles"] > 400
 
 
+@pytest.mark.slow
 def test_bench_quick_measures_every_family_against_its_reference(store_root, small_result):
     """`pycal bench --quick` on the small disc: every family's rows, and each error recomputed
     from the table's own peaks against the reference row; the default row is the study's run."""

@@ -159,11 +159,14 @@ def test_pinning_names_the_quantity_behind_each_direction_and_what_a_parameter_l
 
 @pytest.fixture(scope="module")
 def twins(tmp_path_factory, store):
-    paths = small_twins(tmp_path_factory.mktemp("twins"), store, workers=2)
+    # the suite's twins: the cheap design and the rectangle at 80 transit times (pycal/twin.py);
+    # benchmarks/twins.py runs the full ones (docs/limits.md has both)
+    paths = small_twins(tmp_path_factory.mktemp("twins"), store, workers=2, suite=True)
     return {name: Calibration(load_study(p), store, workers=2, progress=False).run()
             for name, p in paths.items()}
 
 
+@pytest.mark.slow
 def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_tau_c(twins):
     s = twins["brazilian"]
     assert s["identified"]["kn_ks"] is False and s["identified"]["tau_c"] is False
@@ -171,14 +174,16 @@ def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_tau_c(twins):
     assert "kn_ks" in s["pinning"]["needs"] and "tau_c" in s["pinning"]["needs"]
 
 
+@pytest.mark.slow
 def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     s = twins["joint"]
     assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
     lo, hi = s["interval"]["E_c"]
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
-    # measured on 8 compression packings: kn_ks 1.338 [1.072, 1.604] holds the truth 1.5; on 4
-    # it was 1.308 [1.172, 1.445], since packings 1-4 read a higher Poisson's ratio at a given
-    # kn_ks than the truth's 8 and spread less than the population (docs/limits.md)
+    # measured on 8 compression packings: kn_ks 1.357 [1.085, 1.628] holds the truth 1.5 (the
+    # full twin: 1.338 [1.072, 1.604]); on 4 the full twin's was 1.308 [1.172, 1.445], since
+    # packings 1-4 read a higher Poisson's ratio at a given kn_ks than the truth's 8 and spread
+    # less than the population (docs/limits.md)
     lo, hi = s["interval"]["kn_ks"]
     assert lo <= SMALL_TRUTH["kn_ks"] <= hi, (s["interval"]["kn_ks"], s["estimate"]["kn_ks"])
     # Poisson's ratio is what pins kn_ks
@@ -190,25 +195,30 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
             assert row["consistent"], (q, row)
 
 
-def test_at_beta_1_the_two_strengths_are_barely_separable(twins):
+@pytest.mark.slow
+def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
-    beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares).
-    Measured: the weakest singular value is 7.7 % of the strongest (0.0129 of 0.168), just
-    above the 5 % rule, so both count as identified, but only with intervals of +-60 %
-    (sigma_c) and +-107 % (tau_c). Those intervals hold the truth. When the UCS was read off
-    the columns of a split specimen the weakest was 1.7 %, and neither was identified."""
+    beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the
+    weakest direction of the joint fit is their contrast, and tau_c's interval is the widest.
+    Measured on the suite's twin: the weakest direction -0.12 E_c - 0.84 sigma_c + 0.53 tau_c,
+    its singular value 23.9 % of the strongest (0.039 of 0.164); intervals E_c +-17 %, kn_ks
+    +-20 %, sigma_c +-20 %, tau_c +-50 %, all holding the truth. The full twin (paper design,
+    160 transit times) read 7.7 % and 10.3 % on two fresh clones; when the UCS was read off the
+    columns of a split specimen it was 1.7 %, and neither strength was identified."""
     s = twins["joint"]
-    # below 12 %: a direction this weak is pinned only by the ensembles' noise shrinking. The
-    # fresh-clone CI of stop 28 read 7.7 % (0.0129 of 0.168); the fresh clone of f4bd88a read
-    # 10.3 % (0.0173 of 0.168) with the same strongest value, on a machine twice as slow. That
-    # commit changed no rule these bare-jaw discs see (their band stays R / 2), and why the
-    # weakest value moved is not found yet (docs/limits.md)
-    assert s["singular_values"][-1] < 0.12 * s["singular_values"][0]
+    weakest = min(s["pinning"]["directions"], key=lambda d: d["singular_value"])
+    w = {p: _weight(weakest["combination"], p) for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
+    assert w["sigma_c"] * w["tau_c"] < 0, weakest              # a contrast of the two
+    assert min(abs(w["sigma_c"]), abs(w["tau_c"])) > max(abs(w["E_c"]), abs(w["kn_ks"])), w
+    # below 30 %: measured 23.9 %; the full twin's value moved by a third between two fresh
+    # clones (7.7 and 10.3 %), so a quarter above the measured value is the room left
+    assert s["singular_values"][-1] < 0.30 * s["singular_values"][0]
     for p in ("sigma_c", "tau_c"):
         lo, hi = s["interval"][p]
         assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
-    lo, hi = s["interval"]["tau_c"]
-    assert (hi - lo) / 2 > 0.5 * s["estimate"]["tau_c"]     # measured 1.07 of it
+    relative = {p: (s["interval"][p][1] - s["interval"][p][0]) / 2 / s["estimate"][p]
+                for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
+    assert max(relative, key=relative.get) == "tau_c", relative     # 0.50 against <= 0.20
 
 
 def _weight(combination: str, p: str) -> float:
@@ -315,6 +325,7 @@ def _peak_travel(run_dir: str) -> tuple[float, float]:
     return cols["load_kN"][peak], cols["displacement_mm"][peak]
 
 
+@pytest.mark.slow
 def test_a_calibrated_compliance_is_the_crosshead_reading_recomputed_from_the_curves(
         tmp_path, store_root):
     """The small pair with its crosshead reading 0.5 mm at the peak and a modulus target: the

@@ -15,6 +15,7 @@ from pycal.study import load_study
 from .conftest import C35
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target", [(15.0, 0.6), (35.0, 0.6)], ids=["15kN-0.6mm", "35kN-0.6mm"])
 def test_the_jump_lands_a_strip_loaded_c35_target_from_table_2(target, store):
     load, disp = target

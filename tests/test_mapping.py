@@ -91,6 +91,7 @@ def test_disc_pressed_by_a_rigid_wall_has_the_jaw_stiffness(tmp_path):
     assert check.error <= STIFFNESS, check
 
 
+@pytest.mark.slow
 def test_triangular_lattice_modulus_extrapolated_to_infinite_width(tmp_path):
     """Free edges soften a strip in proportion to 1 / width (6.2 % at 10 columns, 2.9 % at
     20): E(w) = E_inf (1 - c / w), so two widths give E_inf = (20 E_20 - 10 E_10) / 10, which

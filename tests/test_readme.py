@@ -88,6 +88,7 @@ def test_the_readme_has_marked_examples():
         assert word in commands, word
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("steps", [s for _, s in BLOCKS], ids=[n for n, _ in BLOCKS])
 def test_readme_example_prints_what_the_readme_shows(steps, tmp_path):
     # a fresh store, as a newcomer's checkout has: run counts and "(stored)" depend on it

@@ -1,0 +1,185 @@
+"""The direct tension scene: the compression scene's rectangle, its ends glued to rigid grips.
+
+The room of the direct tension test (`scene: tension`): its deck (from
+`templates/in.tension.j2`), the reading of its curve and its validity rule. The specimen is the
+rectangle of the compression scene (the same specimen keys give the same packing); the discs
+whose centres lie within `loading.grip_length_mm` of either end (default H / 10) move with a rigid
+grip, and the grips move apart at constant speed (the DEM convention for a direct tension test
+with glued end plates). The load is the pull of the specimen on a grip's discs.
+
+What a lab reads off it:
+- `tensile_strength_MPa`: the peak load over the section W t;
+- `peak_displacement_mm`: the grips' separation at the peak;
+- `youngs_modulus_GPa` and `poisson_ratio`: the secant modulus and the lateral contraction over
+  the axial extension at half the peak, on the specimen's own gauges away from the grips (two
+  bands of discs at y = +- H / 4, as in the compression scene);
+- `crack_y_mm`: where the crack crossed: the median height of the bonds that broke after the
+  peak (the failure), about the specimen's centre;
+- `valid` (see `assess`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .compression import elastic_figures, outline_m
+from .curve import steadiness
+from .render import (
+    BONDS_NAME,
+    DATA_NAME,
+    SNAPSHOTS_PER_OUTPUT,
+    data_tables,
+    packing_digest,
+    template_hash,
+    write_deck,
+)
+from .specimen import Packing, bond_types, specimen_hash
+from .study import Study
+from .validity import EARLY_SAMPLES, loading_reasons
+
+DECK_NAME = "in.tension"
+TEMPLATE = "in.tension.j2"
+CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
+                 "axial_strain", "lateral_strain")
+# the grips' separation at the peak is about STRAIN_LAW * sigma_c / E_c of the height (sigma_c
+# and E_c in MPa; measured on decks/small-tension, docs/model.md "Direct tension"): it sets the
+# loading rate and the run's length
+STRAIN_LAW = 0.7
+MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
+MAX_DISPLACEMENT_OVER_HEIGHT = 0.05     # past 5 % of the height a tension specimen is in pieces
+GRIP_OVER_HEIGHT = 0.1        # the default grip length: H / 10 at each end
+GAUGE_AT = 0.25               # axial gauge bands at y = +- H / 4 (the compression scene's)
+GAUGE_HALF_BAND_OVER_RMAX = 1.5
+SIDE_DEPTH_OVER_RMAX = 2.0
+SIDE_HALF_HEIGHT_RATIO = 1 / 6
+BOX_MARGIN_OVER_HEIGHT = 1.0
+# validity: a valid test breaks in the middle half of the free length between the grips (the
+# gauge length a lab's extensometer spans), away from the grips' stress concentration
+CRACK_BAND_RATIO = 0.25       # |crack_y| <= 0.25 of the free length: its middle half
+
+
+def grip_length_mm(study: Study) -> float:
+    g = study.loading.grip_length_mm
+    return GRIP_OVER_HEIGHT * study.specimen.height_mm if g is None else g
+
+
+def expected_peak_mm(study: Study) -> float:
+    """The expected grip separation at the peak (the deck's `expected_mm`)."""
+    m = study.initial
+    return STRAIN_LAW * m.sigma_c / (m.E_c * 1e3) * study.specimen.height_mm
+
+
+def deck_context(study: Study, packing: Packing) -> dict:
+    """Everything the tension deck and its data file need, as numbers."""
+    type_of, types = bond_types(packing, study.numerics.bond_types)
+    x, r = packing.x_m[:, 0], packing.r_m
+    r_max = float(r.max())
+    top, bottom = packing.platen_top_m, packing.platen_bottom_m
+    width, height = outline_m(packing)
+    centre = 0.5 * (top + bottom)
+    grip = grip_length_mm(study) * 1e-3
+    band = GAUGE_HALF_BAND_OVER_RMAX * r_max
+    gauge = GAUGE_AT * height
+    half_w = 0.5 * width + BOX_MARGIN_OVER_HEIGHT * height
+    half_h = (0.5 + BOX_MARGIN_OVER_HEIGHT) * height
+    ctx = {
+        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
+        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
+        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+        "thickness_m": packing.thickness_m, "radius_min_m": float(r.min()),
+        "width_m": width, "height_m": height, "grip_m": grip,
+        "grip_top_m": top - grip, "grip_bot_m": bottom + grip,
+        "gauge_at": GAUGE_AT,
+        "gauge_top_lo_m": centre + gauge - band, "gauge_top_hi_m": centre + gauge + band,
+        "gauge_bot_lo_m": centre - gauge - band, "gauge_bot_hi_m": centre - gauge + band,
+        "side_half_height_m": SIDE_HALF_HEIGHT_RATIO * height,
+        "left_side_m": float(np.min(x - r)) + SIDE_DEPTH_OVER_RMAX * r_max,
+        "right_side_m": float(np.max(x + r)) - SIDE_DEPTH_OVER_RMAX * r_max,
+        "skin_m": 0.3 * float(r.min()),
+        "outline_half_width_m": 0.5 * width + SIDE_DEPTH_OVER_RMAX * r_max,
+        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
+        "specimen_hash": specimen_hash(study.specimen),
+        "box_lo_m": -half_w, "box_hi_m": half_w,
+        "box_y_lo_m": -half_h, "box_y_hi_m": half_h, "box_z_m": r_max,
+        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
+        "density_kg_m3": study.specimen.density_kg_m3, "strain_law": STRAIN_LAW,
+        "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
+    }
+    ctx["bond_type_of"] = type_of
+    return ctx
+
+
+def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
+    """Write `in.tension`, `specimen.data` and `bonds.lmp` into `folder`."""
+    ctx = deck_context(study, packing)
+    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
+           template_hash(), __version__, "tension")
+    write_deck(folder, TEMPLATE, ctx, static_key=key,
+               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
+    return ctx
+
+
+def crack_y_mm(cracks: np.ndarray, peak_mm: float) -> float | None:
+    """Where the crack crossed: the median y of the bonds broken after the peak (the failure;
+    all broken bonds when none broke after it), about the centre. None without a broken bond.
+    `cracks` rows: x_mm, y_mm, displacement_mm, mode."""
+    if not len(cracks):
+        return None
+    after = cracks[cracks[:, 2] > peak_mm]
+    return float(np.median((after if len(after) else cracks)[:, 1]))
+
+
+def assess(curve: np.ndarray, crack_mm: float | None, free_length_mm: float, status: str,
+           quasi_static: bool | None, band_ratio: float = CRACK_BAND_RATIO,
+           early_samples: int = EARLY_SAMPLES) -> dict:
+    """A valid direct tension test: a maximum after the first samples, quasi-static loading,
+    and a crack that crossed the middle half of the free length (|crack_y| <= band_ratio x
+    the free length between the grips)."""
+    out = {"valid": False, "invalid_reason": ""}
+    if len(curve) < 2 or not np.all(np.isfinite(curve[:, :2])):
+        out["invalid_reason"] = "no load curve"
+        return out
+    reasons = []
+    if status != "ok":
+        reasons.append(f"the run ended {status}: no tensile failure")
+    if crack_mm is None:
+        if status == "ok":
+            reasons.append("the load fell with no bond broken (a slip, not a crack)")
+    elif abs(crack_mm) > band_ratio * free_length_mm:
+        reasons.append(f"the crack crossed at y = {crack_mm:.3g} mm, outside the middle half of "
+                       f"the {free_length_mm:.3g} mm between the grips (a valid test breaks "
+                       f"within {band_ratio * free_length_mm:.3g} mm of the centre, away from "
+                       "the grips)")
+    reasons += loading_reasons(curve, quasi_static, early_samples, "specimen", "grips",
+                               "raise loading.transit_times")
+    out["valid"] = not reasons
+    out["invalid_reason"] = "; ".join(reasons)
+    return out
+
+
+def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
+                status: str) -> dict:
+    """What a lab reads off the curve and the crack map (cracks' y about the centre)."""
+    width, height_m = outline_m(packing)
+    section_m2 = width * packing.thickness_m
+    free_mm = height_m * 1e3 - 2 * grip_length_mm(study)
+    empty = {"peak_load_kN": None, "peak_displacement_mm": None, "tensile_strength_MPa": None,
+             "youngs_modulus_GPa": None, "poisson_ratio": None, "crack_y_mm": None}
+    if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
+        return {**empty, **assess(curve, None, free_mm, status, None)}
+    peak = int(np.argmax(curve[:, 1]))
+    steady = steadiness(curve, peak)
+    crack = crack_y_mm(cracks, float(curve[peak, 0]))
+    return {
+        "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
+        "tensile_strength_MPa": float(curve[peak, 1] * 1e3 / section_m2 / 1e6),
+        **elastic_figures(curve, section_m2, peak=peak), **steady, "crack_y_mm": crack,
+        "free_length_mm": free_mm, "specimen_width_mm": width * 1e3,
+        "specimen_height_mm": height_m * 1e3,
+        **assess(curve, crack, free_mm, status, steady["quasi_static"]),
+    }
