@@ -159,6 +159,7 @@ def test_cli_calibrate_exits_0_when_it_converges_and_writes_the_report(tmp_path,
         assert (report.parent / png).stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_cli_calibrate_exits_1_when_it_does_not_converge(tmp_path, store_root):
     # 0.01 % with no iteration: the first estimate of a rough, noisy response cannot be
     # that close (measured 0.3-1.5 %), so the calibration must say it failed

@@ -98,6 +98,7 @@ def test_the_scene_reads_a_lattice_rectangle_s_modulus_and_poisson_ratio(tmp_pat
     assert abs(nu_check.measured - nu_check.expected) < 0.003, nu_check
 
 
+@pytest.mark.slow
 def test_compressive_strength_scales_with_the_strengths_at_a_fixed_e_c_over_sigma_c(study, store):
     """Twice E_c, sigma_c and tau_c: a bonded model's stresses double and its strains stay
     (the loading rate follows the wave speed, so the dynamics scale too)."""

@@ -46,6 +46,7 @@ def test_ensemble_mean_and_error_are_the_members(small_study, store):
     assert result["valid"] == all(m["valid"] for m in members)
 
 
+@pytest.mark.slow
 def test_raising_the_ensemble_computes_only_the_new_members(small_study, tmp_path):
     store = Store(tmp_path)
     run_ensemble(_with(small_study, ensemble=2), store, workers=2, progress=False)
@@ -58,6 +59,7 @@ def test_raising_the_ensemble_computes_only_the_new_members(small_study, tmp_pat
         assert after[key] == mtime
 
 
+@pytest.mark.slow
 def test_a_member_that_does_not_peak_is_reported_not_averaged(small_study, tmp_path):
     # seeds 1-4 peak at 0.203, 0.130, 0.147 and 0.188 mm and have fallen 30 % by 0.205,
     # 0.139, 0.154 and 0.190 mm (measured at the full 2 mm limit): a 0.16 mm limit leaves

@@ -136,6 +136,7 @@ def test_driver_killed_mid_sweep_resumes_without_loss(tmp_path, store_root):
         assert after[key] == mtime
 
 
+@pytest.mark.slow
 def test_two_sweeps_on_one_store_at_once(tmp_path):
     path = _slow_study(tmp_path, speed=0.2, name="twins")
     root = tmp_path / "runs"

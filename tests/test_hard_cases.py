@@ -47,6 +47,7 @@ def grid(small_study, store):
                     strict=True))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(OK_GRID), ids=list(OK_GRID))
 def test_edge_of_the_accepted_range_runs_ok_and_quasi_static(grid, case):
     result = grid[case]

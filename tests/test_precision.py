@@ -146,6 +146,7 @@ def test_bad_precision_settings_are_refused(tmp_path):
     assert replace(load_study(SMALL).calibration).design == "paper"
 
 
+@pytest.mark.slow
 def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp_path, store):
     """A `tests:` study of one compression test has no splitting load: the sequential rule
     makes the compression test's own mean load (its UCS times the section) precise, and stops
