@@ -26,6 +26,10 @@ def _peak_text(result: dict) -> str:
     """A run's (or an ensemble mean's) figures at the peak, in its scene's words."""
     if result.get("peak_load_kN") is None:
         return "no peak"
+    if result.get("scene") == "bending" or result.get("flexural_strength_MPa") is not None:
+        return (f"flexural strength {_num(result['flexural_strength_MPa'])} MPa at "
+                f"{_num(result['peak_displacement_mm'])} mm, mid-span deflection "
+                f"{_num(result['deflection_at_peak_mm'])} mm")
     if result.get("scene") == "tension" or result.get("tensile_strength_MPa") is not None:
         return (f"tensile strength {_num(result['tensile_strength_MPa'])} MPa at "
                 f"{_num(result['peak_displacement_mm'])} mm, E "
@@ -92,7 +96,11 @@ def _print_ensemble(study, result: dict) -> None:
               + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
               + f"  {m['run_dir']}")
     cov = result["peak_load_cov"]
-    if study.scene == "tension":
+    if study.scene == "bending":
+        figures = (f"flexural strength {_num(result['flexural_strength_MPa'])} +- "
+                   f"{_num(result['flexural_strength_se_MPa'])} MPa (se; CoV "
+                   f"{'-' if cov is None else format(cov, '.0%')})")
+    elif study.scene == "tension":
         figures = (f"tensile strength {_num(result['tensile_strength_MPa'])} +- "
                    f"{_num(result['tensile_strength_se_MPa'])} MPa (se; CoV "
                    f"{'-' if cov is None else format(cov, '.0%')}), E "

@@ -26,7 +26,9 @@ value of DESIGN.md's mapping:
 - tension chains: two bonded chains in the tension scene, their end discs glued to its grips,
          carry k = 2 E_c t / (discs - 1) and peak at 2 sigma_c A;
 - tension lattice: the compression lattice in the tension scene at kn_ks 1 (nu = 0): E =
-         sqrt(3) E_c, the compression scene's.
+         sqrt(3) E_c, the compression scene's;
+- bending lattice: a 4 d x d lattice beam in the bending scene at kn_ks 1: its mid-span
+         stiffness against beam theory with shear (Timoshenko) at E = sqrt(3) E_c, nu = 0.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, compression, tension
+from . import __version__, bending, compression, tension
 from .curve import read_curve
 from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
@@ -393,7 +395,7 @@ def _run_scene(folder: Path, study: Study, packing: Packing, module) -> np.ndarr
     outcome, message = execute(folder, 600.0, deck=module.DECK_NAME)
     if outcome != "done":
         raise RuntimeError(f"mapping check {study.name} failed: {message}")
-    return read_curve(folder)
+    return read_curve(folder, len(module.CURVE_COLUMNS))
 
 
 def _lattice_dt(micro: Microparameters, radius: float) -> float:
@@ -444,6 +446,40 @@ def tension_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
     return [Check("tension lattice, kn_ks 1: E = sqrt(3) E_c", figures["youngs_modulus_GPa"],
                   e_ratio * micro.E_c, "GPa"),
             Check("tension lattice, kn_ks 1: nu = 0", figures["poisson_ratio"], nu, "-")]
+
+
+def beam_midspan_stiffness(e_pa: float, nu: float, depth_m: float, span_m: float,
+                           thickness_m: float) -> float:
+    """Three-point bending's mid-span stiffness by beam theory with shear (Timoshenko):
+    F / delta = 1 / (l^3 / (48 E I) + l / (4 kappa G A)), I = t d^3 / 12, A = t d,
+    G = E / (2 (1 + nu)), kappa = 10 (1 + nu) / (12 + 11 nu) (a rectangle's)."""
+    inertia, area = thickness_m * depth_m**3 / 12, thickness_m * depth_m
+    shear, kappa = e_pa / (2 * (1 + nu)), 10 * (1 + nu) / (12 + 11 * nu)
+    return 1 / (span_m**3 / (48 * e_pa * inertia) + span_m / (4 * kappa * shear * area))
+
+
+def bending_lattice(folder: Path, micro: Microparameters, columns=39, rows=11,
+                    radius=1.0e-3, strain=1e-4) -> list[Check]:
+    """A triangular-lattice beam (4 d x d) in the bending scene, unbreakable bonds, at kn_ks 1
+    (the lattice's E = sqrt(3) E_c, nu = 0): the mid-span stiffness its reader gives (load over
+    the bottom face's deflection), against beam theory with shear at that E and nu."""
+    micro = replace(micro, kn_ks=1.0, sigma_c=1e6, tau_c=1e6)
+    packing = _lattice_packing(columns, rows, radius)
+    steps, depth = 40000, packing.height_m
+    span = bending.SPAN_OVER_DEPTH * depth
+    dt = _lattice_dt(micro, radius)
+    travel = strain * span
+    # Cundall damping 0.3, not the other lattices' 0.7: at 0.7 this beam blew up within 700
+    # steps (its discs turn as it bends)
+    study = replace(_rectangle_study("bending", packing, micro, travel / (steps * dt),
+                                     travel * 1e3),
+                    numerics=replace(Numerics(), local_damping=0.3, output_every=200))
+    curve = _run_scene(folder, study, packing, bending)
+    measured = bending.midspan_stiffness_kN_per_mm(curve, len(curve) - 1)
+    e_ratio, nu = lattice_elastic(1.0)
+    expected = beam_midspan_stiffness(e_ratio * micro.E_c * 1e9, nu, depth, span, THICKNESS_M)
+    return [Check("bending lattice, kn_ks 1: mid-span stiffness, beam theory with shear",
+                  measured, expected * 1e-6, "kN/mm")]
 
 
 def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3) -> list[Check]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import brazilian, compression, render, tension
+from . import bending, brazilian, compression, render, tension
 from .study import Study, unit_key
 
 
@@ -71,7 +71,18 @@ TENSION = Scene(
         "GRIP_OVER_HEIGHT", "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
     templates=(tension.TEMPLATE, *SHARED_TEMPLATES))
-SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION)}
+BENDING = Scene(
+    name="bending", deck_name=bending.DECK_NAME, template=bending.TEMPLATE,
+    render=bending.render_deck, curve_columns=bending.CURVE_COLUMNS,
+    read_result=bending.read_result,
+    quantities=("peak_load_kN", "peak_displacement_mm", "flexural_strength_MPa",
+                "deflection_at_peak_mm", "midspan_stiffness_kN_per_mm", "coordination"),
+    constants={k: getattr(bending, k) for k in (
+        "SPAN_OVER_DEPTH", "ROLLER_OVER_DEPTH", "DEFLECTION_LAW",
+        "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_DEPTH",
+        "GAUGE_HALF_WIDTH_OVER_RMAX", "FACE_DEPTH_OVER_RMAX")},
+    templates=(bending.TEMPLATE, *SHARED_TEMPLATES))
+SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION, BENDING)}
 
 
 def scene_of(study: Study) -> Scene:

@@ -22,8 +22,10 @@ PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
 # has none, which is beta = 1)
 PARAMETER_DEFAULTS = {"beta": 1.0}
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
-SCENES = ("brazilian", "compression", "tension")   # the lab tests pycal simulates (scene.py)
-RECTANGLE_SCENES = ("compression", "tension")       # their specimen is a rectangle
+SCENES = ("brazilian", "compression", "tension", "bending")   # the lab tests (scene.py)
+RECTANGLE_SCENES = ("compression", "tension", "bending")    # their specimen is a rectangle
+BEAM_DEPTH_MM = 50.0           # bending: the default depth d
+BEAM_LENGTH_OVER_DEPTH = 4.0   # ... of a beam 4 d long (EN 12390-5; its span 3 d is bending.py's)
 COMPLIANCE_MODES = ("given", "fit")
 DESIGNS = ("paper", "cheap")               # calibration.design: the sweep's state points
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
@@ -75,6 +77,8 @@ class Specimen:
                                  "instead of the disc", "mm", positive=True)
     height_mm: float | None = key(None, "a rectangle's height (scene: compression or tension)",
                                   "mm", positive=True)
+    depth_mm: float | None = key(None, "bending: the beam's depth d (span 3 d, length 4 d, EN "
+                                 "12390-5); none: 50", "mm", positive=True)
 
 
 PLATENS = ("jaws", "flat")
@@ -255,7 +259,7 @@ class Study:
     constraints: tuple = ()
     target: Target | None = None
     calibration: Calibration = Calibration()
-    scene: str = "brazilian"          # brazilian | compression | tension
+    scene: str = "brazilian"          # brazilian | compression | tension | bending
     tests: tuple = ()                 # several tests of one material: ((name, Study), ...),
                                       # each with its own scene, specimen, loading and target;
                                       # empty for a single-test study (this study is the test)
@@ -366,6 +370,9 @@ def _section(file, name, raw):
 # platens' loads differed by 23 % at the peak on a 40 x 80 mm rectangle, docs/model.md
 # "Compression"); the tension scene's the same (docs/model.md "Direct tension")
 RECTANGLE_TRANSIT_TIMES = 160.0
+# ... and the bending scene's over its span: 80 (small beam, packings 1-4: the mean flexural
+# strength 26.30 +- 1.39 MPa at 80, 26.32 +- 1.33 at 160, all valid; docs/model.md)
+BENDING_TRANSIT_TIMES = 80.0
 
 
 def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loading: dict):
@@ -381,8 +388,17 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
                              "takes it (the Brazilian bearings' friction is mu)")
     if scene != "tension" and loading.grip_length_mm is not None:
         raise StudyError(file, "loading.grip_length_mm", "only the tension scene has grips")
+    if scene != "bending" and specimen.depth_mm is not None:
+        raise StudyError(file, "specimen.depth_mm", "only the bending scene's beam has a depth")
     if scene == "brazilian":
         return specimen, loading
+    if scene == "bending":
+        for key in ("width_mm", "height_mm"):
+            if getattr(specimen, key) is not None:
+                raise StudyError(file, f"specimen.{key}", "a beam has EN 12390-5's proportions "
+                                 "(4 d x d): give specimen.depth_mm")
+        d = BEAM_DEPTH_MM if specimen.depth_mm is None else specimen.depth_mm
+        specimen = replace(specimen, depth_mm=d, width_mm=BEAM_LENGTH_OVER_DEPTH * d, height_mm=d)
     for key in ("width_mm", "height_mm"):
         if getattr(specimen, key) is None:
             raise StudyError(file, f"specimen.{key}", f"missing required key: a {scene} "
@@ -393,18 +409,18 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
         raise StudyError(file, "loading.machine_compliance_mm_per_kN", f"the {scene} "
                          "scene reads its strain on the specimen, not through a crosshead")
     if raw_loading.get("platens", "flat") != "flat":
-        raise StudyError(file, "loading.platens", f"a {scene} test is loaded by flat "
-                         f"platens or grips, got {raw_loading['platens']!r}")
+        raise StudyError(file, "loading.platens", f"the {scene} scene has its own bearings "
+                         f"(flat platens, grips or rollers), got {raw_loading['platens']!r}")
+    if scene in ("tension", "bending") and loading.platen_friction is not None:
+        raise StudyError(file, "loading.platen_friction", f"the {scene} scene has no platens "
+                         "(only compression takes it)")
     if scene == "tension":
-        if loading.platen_friction is not None:
-            raise StudyError(file, "loading.platen_friction", "the tension scene has grips, "
-                             "not platens")
         if loading.grip_length_mm is not None and 4 * loading.grip_length_mm >= \
                 specimen.height_mm:
             raise StudyError(file, "loading.grip_length_mm", f"{loading.grip_length_mm:g} mm "
                              "grips leave less than half the height free")
     transit = (loading.transit_times if "transit_times" in raw_loading
-               else RECTANGLE_TRANSIT_TIMES)
+               else BENDING_TRANSIT_TIMES if scene == "bending" else RECTANGLE_TRANSIT_TIMES)
     return specimen, replace(loading, platens="flat", transit_times=transit)
 
 
@@ -569,9 +585,10 @@ TARGET_QUANTITIES = {
     "brazilian": ("peak_load_kN", "peak_displacement_mm", "lateral_expansion_mm"),
     "compression": ("peak_stress_MPa", "axial_strain_at_peak", "youngs_modulus_GPa",
                     "poisson_ratio"),
-    "tension": ("tensile_strength_MPa", "youngs_modulus_GPa", "poisson_ratio")}
+    "tension": ("tensile_strength_MPa", "youngs_modulus_GPa", "poisson_ratio"),
+    "bending": ("flexural_strength_MPa",)}
 REQUIRED_TARGETS = {"brazilian": ("peak_load_kN", "peak_displacement_mm"), "compression": (),
-                    "tension": ()}
+                    "tension": (), "bending": ()}
 # what each target quantity is (its unit is the key's last part); each may be a value or a list
 # of specimens' values, with the lab's scatter under unit_key(q, "sd")
 TARGET_DOCS = {
@@ -582,7 +599,8 @@ TARGET_DOCS = {
     "axial_strain_at_peak": "compression: the gauge strain at the peak",
     "youngs_modulus_GPa": "compression or tension: the secant modulus to half the peak",
     "poisson_ratio": "compression or tension: lateral over axial strain to half the peak",
-    "tensile_strength_MPa": "tension: the direct tensile strength, peak load over W t"}
+    "tensile_strength_MPa": "tension: the direct tensile strength, peak load over W t",
+    "flexural_strength_MPa": "bending: the flexural strength 3 F l / (2 t d^2)"}
 CURVE_DOCS = {
     "displacement": "which displacement the lab read: specimen (the disc's own) or platens "
                     "(the crosshead, strips and machine compliance included)",

@@ -1,0 +1,168 @@
+"""The three-point bending scene: an EN 12390-5 beam of bonded discs on two rigid rollers,
+loaded at mid-span by a third, run with the real LAMMPS.
+
+Every figure is checked against one derived apart from the code that reports it: the curve,
+the crack map and the packing recomputed by hand, beam theory with shear for a lattice beam,
+or a constructed input whose verdict is known.
+"""
+
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from pycal import bending, mapping
+from pycal.lammps_env import lmp_executable
+from pycal.run import run_study
+from pycal.specimen import load_packing
+from pycal.study import Microparameters, load_study
+
+from .conftest import ROOT, pycal
+
+SMALL_BENDING = ROOT / "decks" / "small-bending" / "study.yaml"
+MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=0.5, sigma_c=30.0, tau_c=45.0)
+
+
+@pytest.fixture(scope="module")
+def study():
+    return load_study(SMALL_BENDING)
+
+
+@pytest.fixture(scope="module")
+def result(study, store):
+    return run_study(study, store)
+
+
+def _columns(run_dir: str, name: str) -> np.ndarray:
+    return np.loadtxt(f"{run_dir}/{name}", delimiter=",", skiprows=1, ndmin=2)
+
+
+def test_a_beam_is_en_12390_5_s_4_d_by_d(study):
+    # depth 20 mm: a beam 80 mm long, 20 deep (its span, 3 d, is the deck's)
+    assert (study.specimen.width_mm, study.specimen.height_mm) == (80.0, 20.0)
+    assert study.loading.transit_times == 80.0
+
+
+def test_a_bending_run_reports_what_its_curve_cracks_and_packing_say(study, result, store):
+    assert result["status"] == "ok", result["reason"]
+    assert result["scene"] == "bending"
+    curve = _columns(result["run_dir"], "curve.csv")
+    packing = load_packing(study.specimen, store.root)
+    edges = np.r_[packing.x_m + packing.r_m[:, None], packing.x_m - packing.r_m[:, None]]
+    depth_m = np.ptp(edges[:, 1])
+    span_m = 3 * depth_m
+    t_m = study.specimen.thickness_mm * 1e-3
+    peak = int(np.argmax(curve[:, 1]))
+    # f_cf = 3 F l / (2 t d^2) at the largest load (curve.csv keeps 8 digits: 1e-7)
+    assert result["flexural_strength_MPa"] == pytest.approx(
+        3 * curve[peak, 1] * 1e3 * span_m / (2 * t_m * depth_m**2) / 1e6, rel=1e-7)
+    assert result["deflection_at_peak_mm"] == pytest.approx(curve[peak, 5], rel=1e-7)
+    # the beam's own deflection is less than the roller's travel, which adds the indentation
+    # of the roller and the supports
+    assert 0 < result["deflection_at_peak_mm"] < result["peak_displacement_mm"]
+    # the mid-span stiffness: a line through the rising curve between 10 and 50 % of the peak
+    # (a fit through curve.csv's 8-digit samples: measured 9e-9 off the reader's, hence 1e-7)
+    rising = curve[: peak + 1]
+    sel = (rising[:, 1] >= 0.1 * curve[peak, 1]) & (rising[:, 1] <= 0.5 * curve[peak, 1])
+    assert result["midspan_stiffness_kN_per_mm"] == pytest.approx(
+        np.polyfit(rising[sel, 5], rising[sel, 1], 1)[0], rel=1e-7)
+    # the crack start: the median of the first five bonds to break
+    cracks = _columns(result["run_dir"], "cracks.csv")
+    first = cracks[np.argsort(cracks[:, 2], kind="stable")[:5]]
+    assert result["crack_start_x_mm"] == pytest.approx(float(np.median(first[:, 0])))
+    assert result["crack_start_y_mm"] == pytest.approx(float(np.median(first[:, 1])))
+    assert result["broken_tensile"] + result["broken_shear"] == len(cracks)
+    # the roller's load and the supports' sum agree before the peak (quasi-static)
+    assert abs(curve[peak, 2] - curve[peak, 3]) < 0.05 * curve[peak, 1]
+
+
+@pytest.mark.slow
+def test_the_checked_in_bending_deck_runs_with_plain_lammps_to_the_same_curve(result, tmp_path):
+    folder = tmp_path / "deck"
+    folder.mkdir()
+    for name in ("in.bending", "specimen.data", "bonds.lmp"):
+        (folder / name).write_bytes((SMALL_BENDING.parent / name).read_bytes())
+    proc = subprocess.run([lmp_executable(), "-in", "in.bending", "-screen", "none"],
+                          cwd=folder, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    plain = np.loadtxt(folder / "curve.txt", comments="#", ndmin=2)
+    ours = _columns(result["run_dir"], "curve.csv")
+    assert plain.shape == ours.shape
+    assert np.allclose(plain, ours, rtol=1e-7, atol=1e-12)
+
+
+def test_beam_theory_with_shear_is_the_textbook_s():
+    # E 1 GPa, nu 0, d 0.1, l 0.3, t 0.05: I = 4.1667e-6, A = 5e-3, G = 0.5 GPa, kappa 5/6;
+    # l^3 / (48 E I) = 0.027 / 2e5 = 1.35e-7, l / (4 kappa G A) = 0.3 / 8.333e6 = 3.6e-8 m/N
+    k = mapping.beam_midspan_stiffness(1e9, 0.0, 0.1, 0.3, 0.05)
+    assert k == pytest.approx(1 / 1.71e-7, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_a_lattice_beam_s_mid_span_stiffness_approaches_beam_theory_as_it_is_refined(tmp_path):
+    """A 4 d x d triangular lattice at kn_ks 1 (E = sqrt(3) E_c, nu = 0) on the scene's free
+    rollers: load over the bottom face's deflection against Timoshenko's beam. Measured: 7 rows
+    of discs (d = 12.4 r) -20.5 %, 11 rows (19.3 r) -9.8 %, 15 rows (27.8 r) -4.1 %: the gap
+    falls about as (r / d)^2 (3150-3650 (r / d)^2 %), the coarse lattice's point loads and
+    discrete rows making it softer, so the scene reads the continuum's stiffness in the limit."""
+    coarse = mapping.bending_lattice(tmp_path / "coarse", MICRO, columns=25, rows=7)[0]
+    finer = mapping.bending_lattice(tmp_path / "finer", MICRO, columns=39, rows=11)[0]
+    assert coarse.measured < finer.measured < coarse.expected, (coarse, finer)
+    # within a point of each measured gap: the runs are deterministic, the point is room for
+    # another machine's round-off, and a gap that did not shrink with refinement fails
+    assert abs(coarse.measured / coarse.expected - 1 + 0.205) < 0.01, coarse
+    assert abs(finer.measured / finer.expected - 1 + 0.098) < 0.01, finer
+
+
+# ---- the validity rule, on constructed input ------------------------------------------------
+
+def _curve(peak_index: int = 50, samples: int = 80) -> np.ndarray:
+    d = np.linspace(0, 0.2, samples)
+    load = np.where(np.arange(samples) <= peak_index, np.arange(samples) / peak_index,
+                    0.2) * 2.0
+    return np.c_[d, load, load, load, np.zeros(samples), d * 0.5]
+
+
+@pytest.mark.parametrize("start, valid", [((0.0, -3.0), True), ((9.9, -0.1), True),
+                                          ((10.1, -3.0), False), ((-10.1, -3.0), False),
+                                          ((0.0, 0.1), False), ((0.0, 6.0), False)])
+def test_a_crack_starts_below_the_neutral_axis_in_the_middle_third_of_the_span(start, valid):
+    # a beam 20 mm deep on a 60 mm span: the middle third reaches 10 mm either side
+    out = bending.assess(_curve(), start, 20.0, 60.0, "ok", True)
+    assert out["valid"] is valid, out
+
+
+def test_a_beam_with_no_crack_an_early_maximum_or_inertia_is_no_test():
+    assert "no bond broken" in bending.assess(_curve(), None, 20.0, 60.0, "ok",
+                                              True)["invalid_reason"]
+    assert "first samples" in bending.assess(_curve(peak_index=5), (0.0, -3.0), 20.0, 60.0,
+                                             "ok", True)["invalid_reason"]
+    assert "not quasi-static" in bending.assess(_curve(), (0.0, -3.0), 20.0, 60.0, "ok",
+                                                False)["invalid_reason"]
+
+
+def test_the_crack_start_is_the_median_of_the_first_five_bonds_to_break():
+    # rows: x_mm, y_mm, displacement_mm, mode; the first row broke last (at 0.09 mm), so it
+    # is not one of the first five
+    cracks = np.array([[9.0, 9.0, 0.09, 0], [1.0, -8.0, 0.01, 0], [2.0, -7.0, 0.02, 0],
+                       [-1.0, -6.0, 0.03, 0], [0.5, -5.0, 0.04, 1], [0.0, -4.0, 0.05, 0]])
+    assert bending.crack_start_mm(cracks) == (0.5, -6.0)
+    assert bending.crack_start_mm(np.empty((0, 4))) is None
+
+
+def test_cli_run_of_a_bending_study_prints_its_strength(store_root):
+    proc = pycal("run", SMALL_BENDING)
+    assert proc.returncode == 0, proc.stderr
+    assert "flexural strength" in proc.stdout, proc.stdout
+
+
+@pytest.mark.parametrize("deck, change, key", [
+    ("small-bending", "specimen.width_mm=80", "specimen.width_mm"),
+    ("small-compression", "specimen.depth_mm=20", "specimen.depth_mm"),
+    ("small-bending", "loading.platen_friction=0.2", "loading.platen_friction")])
+def test_a_beam_takes_its_depth_only(store_root, deck, change, key):
+    proc = pycal("run", ROOT / "decks" / deck / "study.yaml", "--set", change)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and key in proc.stderr, proc.stderr
