@@ -19,24 +19,14 @@ What a lab reads off it:
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
 from .compression import outline_m
 from .curve import steadiness
-from .render import (
-    BONDS_NAME,
-    DATA_NAME,
-    SNAPSHOTS_PER_OUTPUT,
-    data_tables,
-    packing_digest,
-    template_hash,
-    write_deck,
-)
-from .specimen import Packing, bond_types, specimen_hash
+from .render import scene_context, write_scene_deck
+from .specimen import Packing
 from .study import Study
 from .validity import EARLY_SAMPLES, loading_reasons
 
@@ -92,9 +82,7 @@ def _cylinder_below(packing: Packing, x_c: float, radius: float) -> float:
 
 def deck_context(study: Study, packing: Packing) -> dict:
     """Everything the bending deck and its data file need, as numbers."""
-    type_of, types = bond_types(packing, study.numerics.bond_types)
-    r = packing.r_m
-    r_max = float(r.max())
+    r_max = float(packing.r_m.max())
     width, depth = outline_m(packing)
     top, bottom = packing.platen_top_m, packing.platen_bottom_m
     span = span_m(packing)
@@ -104,11 +92,8 @@ def deck_context(study: Study, packing: Packing) -> dict:
         MAX_DISPLACEMENT_OVER_DEPTH * depth_mm(study))
     reach = max(0.1 * depth, max_mm * 1e-3 + 4 * r_max)
     margin = depth + 2 * radius
-    ctx = {
-        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
-        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
-        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
-        "thickness_m": packing.thickness_m, "radius_min_m": float(r.min()),
+    return {
+        **scene_context(study, packing, DECK_NAME),
         "width_m": width, "height_m": depth, "span_m": span, "half_span_m": 0.5 * span,
         "roller_radius_m": radius,
         "roller_y_m": _cylinder_above(packing, 0.0, radius),
@@ -118,30 +103,18 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "near_top_m": top - reach, "near_bot_m": bottom + reach,
         "gauge_half_width_m": GAUGE_HALF_WIDTH_OVER_RMAX * r_max,
         "bottom_face_m": bottom + FACE_DEPTH_OVER_RMAX * r_max,
-        "skin_m": 0.3 * float(r.min()),
         "outline_half_width_m": 0.5 * width + 2 * r_max,
-        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
-        "specimen_hash": specimen_hash(study.specimen),
         "box_lo_m": -(0.5 * width + margin), "box_hi_m": 0.5 * width + margin,
         "box_y_lo_m": -(0.5 * depth + margin), "box_y_hi_m": 0.5 * depth + margin,
-        "box_z_m": r_max,
-        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
-        "density_kg_m3": study.specimen.density_kg_m3, "deflection_law": DEFLECTION_LAW,
-        "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "deflection_law": DEFLECTION_LAW, "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_depth": MAX_DISPLACEMENT_OVER_DEPTH,
     }
-    ctx["bond_type_of"] = type_of
-    return ctx
 
 
 def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     """Write `in.bending`, `specimen.data` and `bonds.lmp` into `folder`."""
-    ctx = deck_context(study, packing)
-    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
-           template_hash(), __version__, "bending")
-    write_deck(folder, TEMPLATE, ctx, static_key=key,
-               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
-    return ctx
+    return write_scene_deck(study, packing, folder, TEMPLATE, deck_context(study, packing),
+                            "bending")
 
 
 def crack_start_mm(cracks: np.ndarray, first: int = FIRST_BONDS) -> tuple[float, float] | None:

@@ -21,23 +21,14 @@ What a lab reads off it, at the maximum load before the specimen splits open (`p
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
 from .curve import steadiness
-from .render import (
-    BONDS_NAME,
-    DATA_NAME,
-    SNAPSHOTS_PER_OUTPUT,
-    data_tables,
-    packing_digest,
-    template_hash,
-    write_deck,
-)
-from .specimen import Packing, bond_types, specimen_hash
+from .render import scene_context, write_scene_deck
+from .specimen import Packing
 from .study import Study
 from .validity import EARLY_SAMPLES, loading_reasons
 
@@ -118,62 +109,54 @@ def platen_mu(study: Study) -> float:
     return study.initial.mu if f is None else f
 
 
-def deck_context(study: Study, packing: Packing) -> dict:
-    """Everything the compression deck and its data file need, as numbers."""
-    type_of, types = bond_types(packing, study.numerics.bond_types)
+def gauge_context(packing: Packing) -> dict:
+    """The rectangle's outline, its own gauges (the axial bands at y = +- GAUGE_AT H, the sides
+    of the middle third of the height) and the box round it, as the deck needs them (the
+    tension scene reads the same gauges)."""
     x, r = packing.x_m[:, 0], packing.r_m
     r_max = float(r.max())
-    top, bottom = packing.platen_top_m, packing.platen_bottom_m
     width, height = outline_m(packing)
-    max_mm = study.loading.max_displacement_mm or min(
-        MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study),
-        MAX_DISPLACEMENT_OVER_HEIGHT * study.specimen.height_mm)
-    reach = max(0.1 * height, max_mm * 1e-3 + 4 * r_max)
-    centre = 0.5 * (top + bottom)
+    centre = 0.5 * (packing.platen_top_m + packing.platen_bottom_m)
     band = GAUGE_HALF_BAND_OVER_RMAX * r_max
     gauge = GAUGE_AT * height
     half_w = 0.5 * width + BOX_MARGIN_OVER_HEIGHT * height
     half_h = (0.5 + BOX_MARGIN_OVER_HEIGHT) * height
-    ctx = {
-        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
-        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
-        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
-        "thickness_m": packing.thickness_m, "radius_min_m": float(r.min()),
-        "width_m": width, "height_m": height,
-        "platen_top_m": top, "platen_bottom_m": bottom,
-        "near_top_m": top - reach, "near_bot_m": bottom + reach,
-        "gauge_at": GAUGE_AT,
+    return {
+        "width_m": width, "height_m": height, "gauge_at": GAUGE_AT,
         "gauge_top_lo_m": centre + gauge - band, "gauge_top_hi_m": centre + gauge + band,
         "gauge_bot_lo_m": centre - gauge - band, "gauge_bot_hi_m": centre - gauge + band,
         "side_half_height_m": SIDE_HALF_HEIGHT_RATIO * height,
         "left_side_m": float(np.min(x - r)) + SIDE_DEPTH_OVER_RMAX * r_max,
         "right_side_m": float(np.max(x + r)) - SIDE_DEPTH_OVER_RMAX * r_max,
-        "skin_m": 0.3 * float(r.min()),
         "outline_half_width_m": 0.5 * width + SIDE_DEPTH_OVER_RMAX * r_max,
-        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
-        "specimen_hash": specimen_hash(study.specimen),
-        "box_lo_m": -half_w, "box_hi_m": half_w,
-        "box_y_lo_m": -half_h, "box_y_hi_m": half_h, "box_z_m": r_max,
-        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
-        "platen_mu": platen_mu(study), "density_kg_m3": study.specimen.density_kg_m3,
-        "strain_law": STRAIN_LAW, "stop_after": STOP_AFTER_EXPECTED,
-        "split_poisson": SPLIT_POISSON,
+        "box_lo_m": -half_w, "box_hi_m": half_w, "box_y_lo_m": -half_h, "box_y_hi_m": half_h}
+
+
+def deck_context(study: Study, packing: Packing) -> dict:
+    """Everything the compression deck and its data file need, as numbers."""
+    r_max = float(packing.r_m.max())
+    top, bottom = packing.platen_top_m, packing.platen_bottom_m
+    height = outline_m(packing)[1]
+    max_mm = study.loading.max_displacement_mm or min(
+        MAX_DISPLACEMENT_OVER_EXPECTED * expected_peak_mm(study),
+        MAX_DISPLACEMENT_OVER_HEIGHT * study.specimen.height_mm)
+    reach = max(0.1 * height, max_mm * 1e-3 + 4 * r_max)
+    return {
+        **scene_context(study, packing, DECK_NAME), **gauge_context(packing),
+        "platen_top_m": top, "platen_bottom_m": bottom,
+        "near_top_m": top - reach, "near_bot_m": bottom + reach,
+        "platen_mu": platen_mu(study), "strain_law": STRAIN_LAW,
+        "stop_after": STOP_AFTER_EXPECTED, "split_poisson": SPLIT_POISSON,
         "beta_exponent": BETA_EXPONENT, "shear_cap": SHEAR_CAP,
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
     }
-    ctx["bond_type_of"] = type_of
-    return ctx
 
 
 def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     """Write `in.compression`, `specimen.data` and `bonds.lmp` into `folder`."""
-    ctx = deck_context(study, packing)
-    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
-           template_hash(), __version__, "compression")
-    write_deck(folder, TEMPLATE, ctx, static_key=key,
-               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
-    return ctx
+    return write_scene_deck(study, packing, folder, TEMPLATE, deck_context(study, packing),
+                            "compression")
 
 
 def split_index(curve: np.ndarray, from_mm: float = 0.0) -> int | None:

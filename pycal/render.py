@@ -274,6 +274,33 @@ def packing_digest(packing: Packing) -> str:
     return h.hexdigest()
 
 
+def scene_context(study: Study, packing: Packing, deck_name: str) -> dict:
+    """The keys every rectangle scene's deck and data file share (compression, tension,
+    bending): the packing's counts and bond types, the study's sections, the snapshots."""
+    type_of, types = bond_types(packing, study.numerics.bond_types)
+    return {
+        "pycal_version": __version__, "name": study.name, "deck_name": deck_name,
+        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
+        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+        "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
+        "skin_m": 0.3 * float(packing.r_m.min()),
+        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
+        "specimen_hash": specimen_hash(study.specimen), "box_z_m": float(packing.r_m.max()),
+        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
+        "density_kg_m3": study.specimen.density_kg_m3, "bond_type_of": type_of}
+
+
+def write_scene_deck(study: Study, packing: Packing, folder: Path, template: str, ctx: dict,
+                     scene: str) -> dict:
+    """Write a rectangle scene's deck (`template`), `specimen.data` and `bonds.lmp` into
+    `folder`; the last two are rendered once per packing and process (`write_deck`)."""
+    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
+           template_hash(), __version__, scene)
+    write_deck(folder, template, ctx, static_key=key,
+               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
+    return ctx
+
+
 def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     """Write `in.brazilian`, `specimen.data` and `bonds.lmp` into `folder`; return the
     context used."""

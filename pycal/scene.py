@@ -66,10 +66,12 @@ TENSION = Scene(
     read_result=tension.read_result,
     quantities=("peak_load_kN", "peak_displacement_mm", "tensile_strength_MPa",
                 "youngs_modulus_GPa", "poisson_ratio", "crack_y_mm", "coordination"),
-    constants={k: getattr(tension, k) for k in (
+    constants={**{k: getattr(tension, k) for k in (
         "STRAIN_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_HEIGHT",
-        "GRIP_OVER_HEIGHT", "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
-        "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
+        "GRIP_OVER_HEIGHT")},
+        **{k: getattr(compression, k) for k in (       # its gauges are compression's
+            "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
+            "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")}},
     templates=(tension.TEMPLATE, *SHARED_TEMPLATES))
 BENDING = Scene(
     name="bending", deck_name=bending.DECK_NAME, template=bending.TEMPLATE,

@@ -20,24 +20,14 @@ What a lab reads off it:
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .compression import elastic_figures, outline_m
+from .compression import elastic_figures, gauge_context, outline_m
 from .curve import steadiness
-from .render import (
-    BONDS_NAME,
-    DATA_NAME,
-    SNAPSHOTS_PER_OUTPUT,
-    data_tables,
-    packing_digest,
-    template_hash,
-    write_deck,
-)
-from .specimen import Packing, bond_types, specimen_hash
+from .render import scene_context, write_scene_deck
+from .specimen import Packing
 from .study import Study
 from .validity import EARLY_SAMPLES, loading_reasons
 
@@ -52,11 +42,7 @@ STRAIN_LAW = 0.7
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_HEIGHT = 0.05     # past 5 % of the height a tension specimen is in pieces
 GRIP_OVER_HEIGHT = 0.1        # the default grip length: H / 10 at each end
-GAUGE_AT = 0.25               # axial gauge bands at y = +- H / 4 (the compression scene's)
-GAUGE_HALF_BAND_OVER_RMAX = 1.5
-SIDE_DEPTH_OVER_RMAX = 2.0
-SIDE_HALF_HEIGHT_RATIO = 1 / 6
-BOX_MARGIN_OVER_HEIGHT = 1.0
+# the gauges and the box are the compression scene's (compression.gauge_context)
 # validity: a valid test breaks in the middle half of the free length between the grips (the
 # gauge length a lab's extensometer spans), away from the grips' stress concentration
 CRACK_BAND_RATIO = 0.25       # |crack_y| <= 0.25 of the free length: its middle half
@@ -74,54 +60,22 @@ def expected_peak_mm(study: Study) -> float:
 
 
 def deck_context(study: Study, packing: Packing) -> dict:
-    """Everything the tension deck and its data file need, as numbers."""
-    type_of, types = bond_types(packing, study.numerics.bond_types)
-    x, r = packing.x_m[:, 0], packing.r_m
-    r_max = float(r.max())
-    top, bottom = packing.platen_top_m, packing.platen_bottom_m
-    width, height = outline_m(packing)
-    centre = 0.5 * (top + bottom)
+    """Everything the tension deck and its data file need, as numbers: the compression
+    scene's gauges and box, and the grips."""
     grip = grip_length_mm(study) * 1e-3
-    band = GAUGE_HALF_BAND_OVER_RMAX * r_max
-    gauge = GAUGE_AT * height
-    half_w = 0.5 * width + BOX_MARGIN_OVER_HEIGHT * height
-    half_h = (0.5 + BOX_MARGIN_OVER_HEIGHT) * height
-    ctx = {
-        "pycal_version": __version__, "name": study.name, "deck_name": DECK_NAME,
-        "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
-        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
-        "thickness_m": packing.thickness_m, "radius_min_m": float(r.min()),
-        "width_m": width, "height_m": height, "grip_m": grip,
-        "grip_top_m": top - grip, "grip_bot_m": bottom + grip,
-        "gauge_at": GAUGE_AT,
-        "gauge_top_lo_m": centre + gauge - band, "gauge_top_hi_m": centre + gauge + band,
-        "gauge_bot_lo_m": centre - gauge - band, "gauge_bot_hi_m": centre - gauge + band,
-        "side_half_height_m": SIDE_HALF_HEIGHT_RATIO * height,
-        "left_side_m": float(np.min(x - r)) + SIDE_DEPTH_OVER_RMAX * r_max,
-        "right_side_m": float(np.max(x + r)) - SIDE_DEPTH_OVER_RMAX * r_max,
-        "skin_m": 0.3 * float(r.min()),
-        "outline_half_width_m": 0.5 * width + SIDE_DEPTH_OVER_RMAX * r_max,
-        "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
-        "specimen_hash": specimen_hash(study.specimen),
-        "box_lo_m": -half_w, "box_hi_m": half_w,
-        "box_y_lo_m": -half_h, "box_y_hi_m": half_h, "box_z_m": r_max,
-        **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
-        "density_kg_m3": study.specimen.density_kg_m3, "strain_law": STRAIN_LAW,
+    return {
+        **scene_context(study, packing, DECK_NAME), **gauge_context(packing),
+        "grip_m": grip, "grip_top_m": packing.platen_top_m - grip,
+        "grip_bot_m": packing.platen_bottom_m + grip, "strain_law": STRAIN_LAW,
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_height": MAX_DISPLACEMENT_OVER_HEIGHT,
     }
-    ctx["bond_type_of"] = type_of
-    return ctx
 
 
 def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     """Write `in.tension`, `specimen.data` and `bonds.lmp` into `folder`."""
-    ctx = deck_context(study, packing)
-    key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
-           template_hash(), __version__, "tension")
-    write_deck(folder, TEMPLATE, ctx, static_key=key,
-               tables=lambda: data_tables(packing, ctx["bond_type_of"]))
-    return ctx
+    return write_scene_deck(study, packing, folder, TEMPLATE, deck_context(study, packing),
+                            "tension")
 
 
 def crack_y_mm(cracks: np.ndarray, peak_mm: float) -> float | None:
