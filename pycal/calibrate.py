@@ -118,7 +118,10 @@ def _project(x: dict, study: Study, keep: tuple[str, ...]) -> dict:
 
     if all(c.value(x) >= 0 for c in study.constraints):
         return x
-    movable = [p for p in PARAMETERS if p not in study.fixed]
+    # only what a constraint names can help meet it: the rest stay exactly where they are (an
+    # optimiser over all of them left beta at 1.0000000255 on the demo)
+    named = {p for c in study.constraints for p, v in c.coefficients if v}
+    movable = [p for p in PARAMETERS if p not in study.fixed and p in named]
     ref = np.array([abs(x[p]) or 1.0 for p in movable])
     weight = np.array([100.0 if p in keep else 1.0 for p in movable])
     x_m = np.array([x[p] for p in movable])

@@ -142,6 +142,10 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
                       method="SLSQP", options={"maxiter": 500, "ftol": 1e-16})
     z = second.x if second.success and sq(second.x)[0] <= best + 10 * slack else first.x
     z = np.clip(z, zlo, zhi)
+    # a free parameter that no response and no constraint sees stays exactly at the anchor (the
+    # optimiser's round-off left the demo's kn_ks at 0.99999989)
+    idle = ~m.any(axis=0) & ~(g.any(axis=0) if len(h) else np.zeros(k, bool))
+    z[idle] = np.clip(za[idle], zlo[idle], zhi[idle])
     x = dict(base)
     for p, value in zip(free, centre + scale * z, strict=True):
         x[p] = float(value)

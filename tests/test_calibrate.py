@@ -250,6 +250,9 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     for name, value in expected.items():
         assert abs(new[name] - value) <= 1e-6 * abs(value), (name, new[name], value)
     assert new["tau_c"] - new["sigma_c"] >= 100.0 - 1e-6
+    # what the constraint does not name stays to the bit: E_c as the jump scaled it, kn_ks and
+    # beta as they were (the projection once moved beta to 1.0000000255)
+    assert (new["E_c"], new["kn_ks"], new["beta"]) == (5.0, 1.0, 1.0)
 
 
 @pytest.mark.parametrize(("fraction", "packings", "warned"),

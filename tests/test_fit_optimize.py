@@ -134,6 +134,20 @@ def test_nearest_rule_picks_the_minimum_norm_solution():
         assert est.x[p] == pytest.approx(X0[p] + wide[p] * zp, abs=1e-6 * wide[p])
 
 
+def test_a_free_parameter_no_response_sees_stays_exactly_at_the_anchor():
+    """kn_ks free, but its slopes cut to 0 (the R^2 rule) and no constraint names it: every
+    minimiser has it anywhere in its bounds, and the nearest the anchor is the anchor, to the
+    bit (the optimiser's round-off once left the demo's kn_ks at 0.99999989)."""
+    no_kn = {r: {**c, "kn_ks": 0.0} for r, c in (("peak_load_kN", A),
+                                                  ("peak_displacement_mm", B))}
+    model = LinearModel({"peak_load_kN": A0, "peak_displacement_mm": B0}, no_kn)
+    anchor = {**X0, "kn_ks": X0["kn_ks"] + 0.3 * STEPS["kn_ks"]}
+    est = solve(model, X0, STEPS, ["E_c", "kn_ks", "sigma_c", "tau_c"], {"mu": 1.24},
+                (parse_constraint("tau_c - sigma_c >= 100"),), TARGET, anchor=anchor)
+    assert est.x["kn_ks"] == anchor["kn_ks"]
+    assert est.x["mu"] == 1.24 and est.x["beta"] == X0.get("beta", 1.0)
+
+
 def test_infeasible_constraints_are_an_error():
     model = LinearModel({"peak_load_kN": A0, "peak_displacement_mm": B0},
                         {"peak_load_kN": A, "peak_displacement_mm": B})
