@@ -1,0 +1,55 @@
+"""Seed 1's packing of every shipped deck, to the bit: a packing is drawn from numpy's random
+stream and relaxed in floating point, so a numpy, scipy or platform change that moved one bit
+would move every run of every study. The digests were recorded on this project's machine
+(numpy's SIMD dispatch on and off gave the same bytes, issue 33); the test hashes the arrays
+itself (SHA-256 of the centres, radii and bonds, as stored), not through pycal's digest."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from pycal.specimen import load_packing
+from pycal.study import load_study
+
+from .conftest import ROOT
+
+# deck (/test) -> SHA-256 of x_m, r_m and bonds (C-contiguous bytes, in that order)
+DIGESTS = {
+    "c35": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
+    "c35-compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
+    "c35-flat": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
+    "c35-joint/splitting": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
+    "c35-joint/compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
+    "quick": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
+    "small": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
+    "small-bending": "8ef89a782188d0d96005556c9bd24d54641009b4de6f31f813f199dde925edb5",
+    "small-compression": "5359d6a02b9fa5347f2722333c94a404f9c417c3b41ad085d64bb18442946be4",
+    "small-tension": "5359d6a02b9fa5347f2722333c94a404f9c417c3b41ad085d64bb18442946be4",
+}
+
+
+def _shipped() -> dict:
+    out = {}
+    for path in sorted((ROOT / "decks").glob("*/study.yaml")):
+        for name, test in load_study(path).named_tests():
+            out[path.parent.name + ("" if name is None else f"/{name}")] = test
+    return out
+
+
+SHIPPED = _shipped()
+
+
+def test_every_shipped_deck_has_a_recorded_digest():
+    assert sorted(SHIPPED) == sorted(DIGESTS)
+
+
+@pytest.mark.parametrize("deck", sorted(DIGESTS))
+def test_seed_1_s_packing_is_the_recorded_one_to_the_bit(deck, store):
+    packing = load_packing(SHIPPED[deck].specimen, store.root)
+    h = hashlib.sha256()
+    for a in (packing.x_m, packing.r_m, packing.bonds):
+        h.update(np.ascontiguousarray(a).tobytes())
+    assert h.hexdigest() == DIGESTS[deck]
