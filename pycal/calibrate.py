@@ -584,6 +584,7 @@ class Calibration:
         if n == 1 and not any(self.target_se.values()):
             # one packing and an exact target measure no scatter: an interval would be a lie
             spread["interval"] = {p: None for p in spread["interval"]}
+            spread["covariance"] = None
             self.notes.append("no intervals: one packing and a target without uncertainty "
                               "measure no scatter (set specimen.ensemble, or the lab's sd)")
         return {
@@ -601,6 +602,7 @@ class Calibration:
                                 study.calibration.objective),
             **spread,
             "pinning": pinning(model_used, free, centre_steps, self.fit_target),
+            "slope_steps": {p: centre_steps[p] for p in free},   # what the intervals stand on
             "compliance": self._compliance(best),
             "responses": list(self.responses),
             "holdout": self._holdout(held),

@@ -290,19 +290,14 @@ def cmd_calibrate(args) -> int:
     study = load_study(args.study)
     from .calibrate import Calibration, CalibrationStopped, runs_text
     from .report import compliance_text, write_report, write_stopped
-    from .run import run_state
     from .store import Store, state_hash
 
     store = Store()
     cal = Calibration(study, store, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.json)
-    key = state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
-                      "steps": study.steps, "fixed": study.fixed,
-                      "constraints": [c.text for c in study.constraints],
-                      "target": str(study.target), "calibration": str(study.calibration),
-                      "iterations": args.iterations,
-                      **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
-                         if study.tests else {})})
+    key = calibration_key(study)
+    if args.iterations is not None:       # the folder of a run with --iterations is its own
+        key = state_hash({"calibration": key, "iterations": args.iterations})
     folder = store.root / "calibrations" / f"{study.name}-{key[:10]}"
     try:
         summary = cal.run(args.iterations)
@@ -316,6 +311,12 @@ def cmd_calibrate(args) -> int:
         return 1
     report = write_report(cal, summary, folder)
     summary["report"] = str(report)
+    summary["calibration_key"] = calibration_key(study)   # what `pycal predict` matches
+    if study.predictions:
+        # after the held-out check, at the estimate: never fitted (predict.py)
+        summary["predictions"] = _predict_into(study, store, summary, folder, args)
+    _add_to_summary_json(folder, {k: summary[k] for k in ("calibration_key", "predictions")
+                                  if k in summary})
     if args.json:
         _print_json(summary)
     else:
@@ -367,6 +368,7 @@ def cmd_calibrate(args) -> int:
         if bad and not summary["validity_warning"]:
             print(f"note: {len(bad)} of {len(members)} packing(s) at the estimate are not "
                   f"valid tests (first: {bad[0].get('invalid_reason')}); see the report")
+        _print_predictions(summary)
         print(f"report: {report}")
     if study.calibration.require_valid and summary["validity_warning"]:
         print("pycal: calibration.require_valid is set and the estimate is not a calibration "
@@ -401,6 +403,78 @@ def _valid_fractions(members: list[dict]) -> str:
         return f"{k / n:.2f} [{lo:.2f}, {hi:.2f}]"
 
     return _per_test(members, text)
+
+
+def calibration_key(study) -> str:
+    """The calibration folder's key: everything a calibration reads (not its predictions)."""
+    from .run import run_state
+    from .store import state_hash
+    return state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
+                       "steps": study.steps, "fixed": study.fixed,
+                       "constraints": [c.text for c in study.constraints],
+                       "target": str(study.target), "calibration": str(study.calibration),
+                       **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
+                          if study.tests else {})})
+
+
+def _add_to_summary_json(folder: Path, keys: dict) -> None:
+    path = folder / "summary.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), **keys}, indent=2,
+                               sort_keys=True, default=str))
+
+
+def _predict_into(study, store, summary: dict, folder: Path, args) -> dict:
+    """Run the study's predictions at the summary's estimate, add their section to the
+    folder's report.md, and print their lines (text mode)."""
+    from .predict import predictions_markdown, run_predictions
+
+    predictions = run_predictions(study, store, summary, workers=args.workers,
+                                  scheduler=args.scheduler)
+    report = folder / "report.md"
+    text = report.read_text().split("\n## Predictions\n")[0]     # a second predict replaces it
+    report.write_text(text.rstrip("\n") + "\n\n" + predictions_markdown(predictions))
+    return predictions
+
+
+def _print_predictions(summary: dict) -> None:
+    from .predict import prediction_lines
+
+    for line in prediction_lines(summary.get("predictions") or {}):
+        print(line)
+
+
+def cmd_predict(args) -> int:
+    """`pycal predict CALIBRATION_DIR STUDY`: the study's predictions at a finished
+    calibration's estimate, without calibrating again."""
+    study = load_study(args.study)
+    from .store import Store
+
+    folder = Path(args.calibration)
+    path = folder / "summary.json"
+    if not path.is_file():
+        raise StudyError(str(folder), "summary.json", "not a finished calibration's folder "
+                         "(pycal calibrate writes it under runs/calibrations/)")
+    try:
+        summary = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise StudyError(str(path), "summary.json", "is not JSON") from None
+    if summary.get("calibration_key") != calibration_key(study):
+        raise StudyError(str(folder), "calibration_key", f"this calibration is not of "
+                         f"{args.study} (another study, target, steps or calibration section; "
+                         "its predictions may differ)")
+    if not study.predictions:
+        raise StudyError(study.path, "predict", "missing: the study has nothing to predict")
+    for key in ("estimate", "covariance", "identified", "slope_steps"):
+        if key not in summary:
+            raise StudyError(str(path), key, "missing: calibrate again with this pycal")
+    summary["predictions"] = _predict_into(study, Store(), summary, folder, args)
+    _add_to_summary_json(folder, {"predictions": summary["predictions"]})
+    if args.json:
+        _print_json({"predictions": summary["predictions"]})
+    else:
+        _print_predictions(summary)
+        print(f"report: {folder / 'report.md'}")
+    return 0
 
 
 def cmd_schema(args) -> int:
@@ -504,6 +578,14 @@ def build_parser() -> argparse.ArgumentParser:
                                  "from stdin, and `pycal fit --json`'s line is taken as it is")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_optimize)
+    p = sub.add_parser("predict", help="a study's predictions at a finished calibration's "
+                                       "estimate")
+    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
+    p.add_argument("study")
+    p.add_argument("--workers", type=_count_arg(1), default=None)
+    _add_scheduler(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_predict)
     p = sub.add_parser("schema", help="the study file's JSON Schema (or its reference page)")
     p.add_argument("--markdown", action="store_true",
                    help="the reference page (docs/study-file.md) instead of the JSON Schema")

@@ -232,8 +232,13 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
         se = math.sqrt(share[k].sum())
         half = q95(welch_dof(list(zip(np.sqrt(share[k]), dof, strict=True)))) * se
         interval[p] = [x[p] - half, x[p] + half] if identified[p] else None
+    # the estimate's covariance in the pinned directions (predict.py carries it through a
+    # prediction's slopes; a direction the data does not pin has none)
+    covariance = gain @ np.diag(var_y) @ gain.T
     return {"interval": interval, "identified": identified,
-            "singular_values": [float(v) for v in sv], "pinned_combinations": combinations}
+            "singular_values": [float(v) for v in sv], "pinned_combinations": combinations,
+            "covariance": {p: {q: float(covariance[i, j]) for j, q in enumerate(free)}
+                           for i, p in enumerate(free)}}
 
 
 def _pinned(jac: np.ndarray, w: np.ndarray, s: np.ndarray, free: list[str]):

@@ -138,8 +138,9 @@ def json_schema() -> dict:
             "name": {"type": "string", "pattern": NAME_PATTERN.pattern,
                      "description": "the study's name (default: its folder's)"},
             "scene": {"enum": list(SCENES), "default": "brazilian",
-                      "description": "the lab test: a Brazilian splitting test or a uniaxial "
-                                     "compression test"},
+                      "description": "the lab test: a Brazilian splitting test, a uniaxial "
+                                     "compression test, a direct tension test or three-point "
+                                     "bending"},
             **{name: {**schema, "description": SECTION_DOCS[name]}
                for name, schema in sections.items()},
             "initial": {**initial, "description": SECTION_DOCS["initial"]},
@@ -155,7 +156,24 @@ def json_schema() -> dict:
                       "propertyNames": {"pattern": NAME_PATTERN.pattern},
                       "description": "several tests of one material: name -> {scene, "
                                      "specimen, loading, target}"},
+            "predict": {"type": "object", "minProperties": 1,
+                        "additionalProperties": _prediction(test),
+                        "propertyNames": {"pattern": NAME_PATTERN.pattern},
+                        "description": "tests the calibration never fits, run at its "
+                                       "estimate: name -> {scene, specimen, loading, target "
+                                       "(with its source)}"},
         }}
+
+
+def _prediction(test: dict) -> dict:
+    """A prediction: a test whose target also says where it comes from (`source`)."""
+    targets = [{**t, "properties": {**t["properties"], "source": {
+        "type": "string", "minLength": 1, "description": "where the target comes from"}},
+        "required": [*t.get("required", []), "source"]}
+        for t in test["properties"]["target"]["anyOf"]]
+    return {**test, "properties": {**test["properties"], "target": {
+        "anyOf": targets, "description": "what the prediction is compared with, and its "
+                                         "source"}}}
 
 
 def _bounds(prop: dict) -> str:

@@ -263,6 +263,9 @@ class Study:
     tests: tuple = ()                 # several tests of one material: ((name, Study), ...),
                                       # each with its own scene, specimen, loading and target;
                                       # empty for a single-test study (this study is the test)
+    # tests the calibration never fits, run at its estimate (predict.py): ((name, Study,
+    # source), ...), each with its scene, specimen, loading, target and the target's source
+    predictions: tuple = ()
 
     @property
     def folder(self) -> Path:
@@ -340,7 +343,7 @@ SECTIONS = {"specimen": Specimen, "loading": Loading, "numerics": Numerics,
 _SECTION_RULES = {name: (cls, rules_of(cls)) for name, cls in SECTIONS.items()}
 _PARAMETER_RULES = rules_of(Microparameters)
 _TOP_KEYS = {"name", "scene", "tests", "specimen", "loading", "numerics", "initial", "steps",
-             "fixed", "constraints", "target", "calibration"}
+             "fixed", "constraints", "target", "calibration", "predict"}
 
 
 def _mapping(file, key, value) -> dict:
@@ -845,6 +848,40 @@ def _tests(path: Path, raw) -> dict:
     return out
 
 
+def _predictions(path: Path, raw, fitted: set) -> dict:
+    """`predict:`: name -> (its scene, specimen, loading and target, the target's source),
+    faults keyed predict.NAME.KEY. A prediction is never fitted: its name may not be a fitted
+    test's, and its target says where it comes from (`target.source`)."""
+    raw = _mapping(path, "predict", raw)
+    if not raw:
+        raise StudyError(path, "predict", "names no prediction; give NAME: {scene, specimen, "
+                                          "loading, target} for each")
+    out = {}
+    for name, test in raw.items():
+        where = f"predict.{name}"
+        if not isinstance(name, str) or not NAME_PATTERN.match(name):
+            raise StudyError(path, where, "a prediction's name must be 1-64 characters of "
+                                          "letters, digits, '_', '.', '-'")
+        if name in fitted:
+            raise StudyError(path, where, "shares its name with a fitted test: a prediction is "
+                                          "a test the calibration never sees; rename it")
+        test = dict(_mapping(path, where, test))
+        for key in test:
+            if key not in _TEST_KEYS:
+                raise StudyError(path, f"{where}.{key}", f"unknown key; a prediction holds "
+                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
+        target = dict(_mapping(path, f"{where}.target", test.get("target")))
+        source = target.pop("source", None)
+        if not isinstance(source, str) or not source.strip():
+            raise StudyError(path, f"{where}.target.source", "missing: say where the target "
+                             "comes from (a code's relation, a lab's report)")
+        try:
+            out[name] = (_test(path, {**test, "target": target}), source.strip())
+        except StudyError as exc:
+            raise StudyError(exc.file, f"{where}.{exc.key}", exc.message) from None
+    return out
+
+
 def _steps_and_fixed(path: Path, raw: dict, file_raw: dict, initial: Microparameters):
     """`steps` (positive) and `fixed`, judged together against the file's own initial values:
     a --set of an initial value (e.g. mu=1.24 to run at the fixed value) must not make them
@@ -905,7 +942,10 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
     study = Study(path=path, name=name, numerics=numerics, initial=initial, steps=steps,
                   fixed=fixed, constraints=constraints,
                   calibration=_section(path, "calibration", raw.get("calibration")), **own)
+    predicted = (_predictions(path, raw["predict"], set(tests)) if "predict" in raw else {})
     # each test is a study of its own (the shared sections with its scene, specimen, loading
     # and target), named STUDY.TEST; the study itself carries the first test's
     return replace(study, tests=tuple((t, replace(study, name=f"{name}.{t}", **parts))
-                                      for t, parts in tests.items()))
+                                      for t, parts in tests.items()),
+                   predictions=tuple((t, replace(study, name=f"{name}.{t}", **parts), source)
+                                     for t, (parts, source) in predicted.items()))

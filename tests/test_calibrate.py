@@ -305,3 +305,68 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
         if interval is not None:
             assert sum(interval) / 2 == pytest.approx(summary["estimate"][p], rel=1e-9)
     assert first_centre != last_centre
+
+
+def _predicting_quick(tmp_path, target_MPa: float, folder: str):
+    """decks/quick with a direct tension prediction of the small rectangle (2 packings)."""
+    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    tension = yaml.safe_load((SMALL.parent.parent / "small-tension" / "study.yaml").read_text())
+    raw["predict"] = {"tension": {
+        "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 2},
+        "loading": tension["loading"],
+        "target": {"tensile_strength_MPa": target_MPa, "source": "a made-up value"}}}
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir()
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+@pytest.mark.slow
+def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_path, store_root):
+    """decks/quick with a direct tension prediction: the estimate is the README's (the study
+    without predict:), a second calibration with another prediction target starts no LAMMPS run
+    and ends at the same estimate, and the prediction's figures are recomputed here from its
+    runs' result files, the steps and the summary's covariance (t from scipy)."""
+    from scipy import stats
+
+    from pycal.ensemble import run_ensembles
+
+    first = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 12.0, "a"), "--json",
+                             "--workers", "2", check=False).stdout.strip().splitlines()[-1])
+    second = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 99.0, "b"), "--json",
+                              "--workers", "2").stdout.strip().splitlines()[-1])
+    # the README's quick block (no predict:) prints E_c=6.167 and sigma_c=27.73
+    assert f"{first['estimate']['E_c']:.4g}" == "6.167"
+    assert f"{first['estimate']['sigma_c']:.4g}" == "27.73"
+    assert second["estimate"] == first["estimate"] and second["runs"] == 0
+    assert second["verified"]["members"] == first["verified"]["members"]
+    pred = first["predictions"]["tension"]
+    row = pred["quantities"]["tensile_strength_MPa"]
+    assert pred["seeds"] == [1001, 1002]
+    strengths = [json.loads((Path(m["run_dir"]) / "result.json").read_text())[
+        "tensile_strength_MPa"] for m in pred["members"]]
+    assert row["mean"] == np.mean(strengths)
+    se = np.std(strengths, ddof=1) / math.sqrt(2)
+    assert row["se"] == pytest.approx(se, rel=1e-12)
+    # the slopes: the prediction at the estimate +- a step of each free parameter
+    study = load_study(_predicting_quick(tmp_path, 12.0, "c"))
+    test = study.predictions[0][1]
+    free = list(first["slope_steps"])
+    g = []
+    for p in free:
+        step = min(first["slope_steps"][p], 0.5 * (first["estimate"][p] - 1e-3))
+        up, down = run_ensembles(
+            [test.with_microparameters(**{**first["estimate"], p: first["estimate"][p] + s})
+             for s in (step, -step)], Store(store_root), progress=False, offset=1000)
+        means = [np.mean([json.loads((Path(m["run_dir"]) / "result.json").read_text())[
+            "tensile_strength_MPa"] for m in r["members"]]) for r in (up, down)]
+        g.append((means[0] - means[1]) / (2 * step))
+    cov = np.array([[first["covariance"][p][q] for q in free] for p in free])
+    var = float(np.array(g) @ cov @ np.array(g))
+    assert row["parameter_se"] == pytest.approx(math.sqrt(var), rel=1e-9)
+    dof = (se**2 + var) ** 2 / (se**4 / 1)        # Welch: the packings' part has 1 dof
+    half = stats.t.ppf(0.975, dof) * math.sqrt(se**2 + var)
+    assert row["interval"] == pytest.approx([row["mean"] - half, row["mean"] + half], rel=1e-9)
+    assert row["consistent"] is bool(abs(row["mean"] - 12.0) <= half)
+    assert second["predictions"]["tension"]["quantities"]["tensile_strength_MPa"][
+        "consistent"] is bool(abs(row["mean"] - 99.0) <= half)

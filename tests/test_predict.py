@@ -1,0 +1,81 @@
+"""`predict:` and `pycal predict`: what a prediction section may hold, refused before any run
+with one line naming the file and the key (exit 2). The predictions themselves run in
+tests/test_calibrate.py (beside the calibrations whose runs they share)."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+import yaml
+
+from pycal.study import load_study
+
+from .conftest import ROOT, pycal
+
+QUICK = yaml.safe_load((ROOT / "decks" / "quick" / "study.yaml").read_text())
+TENSION = yaml.safe_load((ROOT / "decks" / "small-tension" / "study.yaml").read_text())
+PREDICTION = {"scene": "tension", "specimen": TENSION["specimen"],
+              "target": {"tensile_strength_MPa": 12.0, "source": "EN 1992-1-1 3.1.2(8)"}}
+JOINT = yaml.safe_load((ROOT / "decks" / "c35-joint" / "study.yaml").read_text())
+
+
+def _write(tmp_path, raw, folder="study"):
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_a_prediction_is_a_test_of_its_own_with_its_target_s_source(tmp_path):
+    study = load_study(_write(tmp_path, {**QUICK, "predict": {"tension": PREDICTION}}))
+    (name, test, source), = study.predictions
+    assert (name, test.scene, source) == ("tension", "tension", "EN 1992-1-1 3.1.2(8)")
+    assert test.target.values() == {"tensile_strength_MPa": 12.0}
+    assert test.initial == study.initial and test.specimen.width_mm == 20
+    assert study.tests == () and study.scene == "brazilian"      # nothing of it is fitted
+
+
+BAD = {
+    "an unknown scene": (lambda p: p.update(scene="shear-box"), "predict.tension.scene"),
+    "a target the scene does not read": (
+        lambda p: p["target"].update(peak_stress_MPa=30.0),
+        "predict.tension.target.peak_stress_MPa"),
+    "a target without its source": (lambda p: p["target"].pop("source"),
+                                    "predict.tension.target.source"),
+    "an unknown key": (lambda p: p.update(steps={"E_c": 1.0}), "predict.tension.steps"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD), ids=list(BAD))
+def test_a_bad_prediction_is_refused_before_any_run(tmp_path, store_root, case):
+    prediction = copy.deepcopy(PREDICTION)
+    BAD[case][0](prediction)
+    path = _write(tmp_path, {**QUICK, "predict": {"tension": prediction}})
+    before = sorted(store_root.glob("*/result.json"))
+    proc = pycal("calibrate", path)
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and str(path) in line and BAD[case][1] in line, line
+    assert sorted(store_root.glob("*/result.json")) == before
+
+
+def test_a_prediction_may_not_share_a_fitted_test_s_name(tmp_path, store_root):
+    raw = {**JOINT, "predict": {"splitting": PREDICTION}}
+    proc = pycal("calibrate", _write(tmp_path, raw))
+    assert proc.returncode == 2
+    assert "predict.splitting: shares its name with a fitted test" in proc.stderr, proc.stderr
+
+
+def test_pycal_predict_refuses_a_folder_that_is_no_calibration_or_not_this_study_s(tmp_path,
+                                                                                  store_root):
+    path = _write(tmp_path, {**QUICK, "predict": {"tension": PREDICTION}})
+    proc = pycal("predict", tmp_path, path)
+    assert proc.returncode == 2 and "summary.json" in proc.stderr, proc.stderr
+    folder = tmp_path / "calibrations" / "other"
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps({"calibration_key": "0" * 20}))
+    proc = pycal("predict", folder, path)
+    assert proc.returncode == 2 and "calibration_key" in proc.stderr, proc.stderr
+    assert proc.stderr.count("\n") == 1
