@@ -92,3 +92,40 @@ tests:
       peak_stress_MPa: 38.5
       youngs_modulus_GPa: 31.5
       poisson_ratio: 0.2
+# Predictions: tests the calibration never fits, run at its estimate on their own packings
+# (seeds 1001..), each against the mean EN 1992-1-1 relates to the splitting strength this
+# study is fitted to (f_ct,sp = 2 F / (pi D t) = 3.47 MPa): docs/tutorial.md, docs/limits.md.
+predict:
+  direct_tension:
+    scene: tension
+    specimen:                  # the compression test's rectangle, its ends glued to grips
+      width_mm: 50
+      height_mm: 100
+      thickness_mm: 50
+      radius_min_mm: 1.0
+      radius_max_mm: 2.0
+      porosity: 0.16
+      density_kg_m3: 2400
+      seed: 1
+      ensemble: 8
+    loading:
+      drop_fraction: 0.3
+    target:
+      tensile_strength_MPa: 3.12     # f_ctm = 0.9 f_ct,sp = 0.9 x 3.47
+      source: "EN 1992-1-1 3.1.2(8): f_ctm = 0.9 f_ct,sp"
+  flexure:
+    scene: bending
+    specimen:                  # an EN 12390-5 beam of depth 50 mm (200 x 50 mm, span 150)
+      depth_mm: 50
+      thickness_mm: 50
+      radius_min_mm: 1.0
+      radius_max_mm: 2.0
+      porosity: 0.16
+      density_kg_m3: 2400
+      seed: 1
+      ensemble: 4              # about 27 s a run: 9 state points x 4 packings
+    loading:
+      drop_fraction: 0.3
+    target:
+      flexural_strength_MPa: 4.84    # max{(1.6 - h / 1000) f_ctm; f_ctm}, h = 50 mm
+      source: "EN 1992-1-1 3.1.8 (3.23): (1.6 - 0.05) x 3.12"
