@@ -515,4 +515,5 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
 
 # every check, in the order of docs/model.md's table (benchmarks/mapping_checks.py prints them all)
 ALL_CHECKS = (pull_pair, shear_pair, bend_pair, pull_bend_pair, press_pair, slide_pair,
-              press_wall, press_strip, lattice_strip, tension_chains)
+              press_wall, press_strip, lattice_strip, tension_chains, tension_lattice,
+              bending_lattice)
