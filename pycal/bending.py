@@ -66,18 +66,14 @@ def expected_peak_mm(study: Study) -> float:
     return DEFLECTION_LAW * m.sigma_c / (m.E_c * 1e3) * (SPAN_OVER_DEPTH * d) ** 2 / d
 
 
-def _cylinder_above(packing: Packing, x_c: float, radius: float) -> float:
+def _cylinder_touching(packing: Packing, x_c: float, radius: float, side: int) -> float:
     """The centre height of a cylinder of `radius` at x = x_c that touches the discs from above
-    without overlapping any: disc i is outside it when |x_i - c| >= radius + r_i."""
+    (side 1) or below (side -1) without overlapping any: disc i is outside it when its centre
+    lies at least radius + r_i from the cylinder's."""
     dx, r = packing.x_m[:, 0] - x_c, packing.r_m
     near = np.abs(dx) < radius + r
-    return float(np.max(packing.x_m[near, 1] + np.sqrt((radius + r[near]) ** 2 - dx[near] ** 2)))
-
-
-def _cylinder_below(packing: Packing, x_c: float, radius: float) -> float:
-    dx, r = packing.x_m[:, 0] - x_c, packing.r_m
-    near = np.abs(dx) < radius + r
-    return float(np.min(packing.x_m[near, 1] - np.sqrt((radius + r[near]) ** 2 - dx[near] ** 2)))
+    heights = packing.x_m[near, 1] + side * np.sqrt((radius + r[near]) ** 2 - dx[near] ** 2)
+    return float(np.max(heights) if side > 0 else np.min(heights))
 
 
 def deck_context(study: Study, packing: Packing) -> dict:
@@ -96,9 +92,9 @@ def deck_context(study: Study, packing: Packing) -> dict:
         **scene_context(study, packing, DECK_NAME),
         "width_m": width, "height_m": depth, "span_m": span, "half_span_m": 0.5 * span,
         "roller_radius_m": radius,
-        "roller_y_m": _cylinder_above(packing, 0.0, radius),
-        "support_left_y_m": _cylinder_below(packing, -0.5 * span, radius),
-        "support_right_y_m": _cylinder_below(packing, 0.5 * span, radius),
+        "roller_y_m": _cylinder_touching(packing, 0.0, radius, 1),
+        "support_left_y_m": _cylinder_touching(packing, -0.5 * span, radius, -1),
+        "support_right_y_m": _cylinder_touching(packing, 0.5 * span, radius, -1),
         "reach_half_width_m": radius + 4 * r_max,
         "near_top_m": top - reach, "near_bot_m": bottom + reach,
         "gauge_half_width_m": GAUGE_HALF_WIDTH_OVER_RMAX * r_max,

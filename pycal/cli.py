@@ -424,8 +424,8 @@ def _add_to_summary_json(folder: Path, keys: dict) -> None:
 
 
 def _predict_into(study, store, summary: dict, folder: Path, args) -> dict:
-    """Run the study's predictions at the summary's estimate, add their section to the
-    folder's report.md, and print their lines (text mode)."""
+    """Run the study's predictions at the summary's estimate and add their section to the
+    folder's report.md (the callers print their lines)."""
     from .predict import predictions_markdown, run_predictions
 
     predictions = run_predictions(study, store, summary, workers=args.workers,

@@ -821,30 +821,43 @@ def _test(path: Path, raw: dict) -> dict:
             "target": _target(path, raw.get("target"), path.parent, scene)}
 
 
+def _named_sections(path: Path, section: str, raw, what: str):
+    """`tests:` or `predict:`: each (name, its faults' key prefix, its mapping), the name and
+    the keys checked (a test and a prediction hold the same keys)."""
+    raw = _mapping(path, section, raw)
+    if not raw:
+        raise StudyError(path, section, f"names no {what}; give NAME: {{scene, specimen, "
+                                        "loading, target} for each")
+    for name, test in raw.items():
+        where = f"{section}.{name}"
+        if not isinstance(name, str) or not NAME_PATTERN.match(name):
+            raise StudyError(path, where, f"a {what}'s name must be 1-64 characters of "
+                                          "letters, digits, '_', '.', '-'")
+        test = _mapping(path, where, test)
+        for key in test:
+            if key not in _TEST_KEYS:
+                raise StudyError(path, f"{where}.{key}", f"unknown key; a {what} holds "
+                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
+        yield name, where, dict(test)
+
+
+def _keyed(where: str, raw: dict, path: Path) -> dict:
+    """One test's parts, its faults keyed under `where`."""
+    try:
+        return _test(path, raw)
+    except StudyError as exc:
+        raise StudyError(exc.file, f"{where}.{exc.key}", exc.message) from None
+
+
 def _tests(path: Path, raw) -> dict:
     """`tests:`: test name -> its scene, specimen, loading and target (faults keyed
     tests.NAME.KEY)."""
-    raw = _mapping(path, "tests", raw)
-    if not raw:
-        raise StudyError(path, "tests", "names no test; give NAME: {scene, specimen, loading, "
-                                        "target} for each")
     out = {}
-    for name, test in raw.items():
-        if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise StudyError(path, f"tests.{name}", "a test's name must be 1-64 characters of "
-                                                    "letters, digits, '_', '.', '-'")
-        test = _mapping(path, f"tests.{name}", test)
-        for key in test:
-            if key not in _TEST_KEYS:
-                raise StudyError(path, f"tests.{name}.{key}", f"unknown key; a test holds "
-                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
+    for name, where, test in _named_sections(path, "tests", raw, "test"):
         if "target" not in test:
-            raise StudyError(path, f"tests.{name}.target", "missing required key: a test of a "
-                                                           "calibration needs its target")
-        try:
-            out[name] = _test(path, test)
-        except StudyError as exc:
-            raise StudyError(exc.file, f"tests.{name}.{exc.key}", exc.message) from None
+            raise StudyError(path, f"{where}.target", "missing required key: a test of a "
+                                                      "calibration needs its target")
+        out[name] = _keyed(where, test, path)
     return out
 
 
@@ -852,33 +865,17 @@ def _predictions(path: Path, raw, fitted: set) -> dict:
     """`predict:`: name -> (its scene, specimen, loading and target, the target's source),
     faults keyed predict.NAME.KEY. A prediction is never fitted: its name may not be a fitted
     test's, and its target says where it comes from (`target.source`)."""
-    raw = _mapping(path, "predict", raw)
-    if not raw:
-        raise StudyError(path, "predict", "names no prediction; give NAME: {scene, specimen, "
-                                          "loading, target} for each")
     out = {}
-    for name, test in raw.items():
-        where = f"predict.{name}"
-        if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise StudyError(path, where, "a prediction's name must be 1-64 characters of "
-                                          "letters, digits, '_', '.', '-'")
+    for name, where, test in _named_sections(path, "predict", raw, "prediction"):
         if name in fitted:
             raise StudyError(path, where, "shares its name with a fitted test: a prediction is "
                                           "a test the calibration never sees; rename it")
-        test = dict(_mapping(path, where, test))
-        for key in test:
-            if key not in _TEST_KEYS:
-                raise StudyError(path, f"{where}.{key}", f"unknown key; a prediction holds "
-                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
         target = dict(_mapping(path, f"{where}.target", test.get("target")))
         source = target.pop("source", None)
         if not isinstance(source, str) or not source.strip():
             raise StudyError(path, f"{where}.target.source", "missing: say where the target "
                              "comes from (a code's relation, a lab's report)")
-        try:
-            out[name] = (_test(path, {**test, "target": target}), source.strip())
-        except StudyError as exc:
-            raise StudyError(exc.file, f"{where}.{exc.key}", exc.message) from None
+        out[name] = (_keyed(where, {**test, "target": target}, path), source.strip())
     return out
 
 
