@@ -499,8 +499,7 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
     area = 2 * radius * THICKNESS_M
     break_m = micro.sigma_c * 1e6 * area / k_chain
     steps = 40000
-    dt = 0.5 * math.sqrt(2400.0 * THICKNESS_M * math.pi * radius**2
-                         / (2 * micro.E_c * 1e9 * THICKNESS_M * max(1.0, 3.0 / micro.kn_ks)))
+    dt = _lattice_dt(micro, radius)
     study = _rectangle_study("tension", packing, micro, break_m / (steps * dt),
                              2 * break_m * 1e3, grip_length_mm=1.5 * radius * 1e3)
     curve = _run_scene(folder, study, packing, tension)

@@ -34,8 +34,8 @@ PREDICTION_SEED_OFFSET = 1000    # a prediction's packings: seeds 1001, 1002, ..
 
 
 def slope_points(estimate: dict, steps: dict) -> list[dict]:
-    """The estimate, then each free parameter one step above and below it (a step is at most
-    half the value and never reaches below the physical range)."""
+    """The estimate, then each free parameter one step above and below it (`steps`:
+    `prediction_steps`)."""
     points = [dict(estimate)]
     for p, step in steps.items():
         for sign in (1, -1):
