@@ -8,6 +8,7 @@ or a constructed input whose verdict is known.
 
 from __future__ import annotations
 
+import math
 import subprocess
 
 import numpy as np
@@ -76,6 +77,16 @@ def test_a_bending_run_reports_what_its_curve_cracks_and_packing_say(study, resu
     assert result["broken_tensile"] + result["broken_shear"] == len(cracks)
     # the roller's load and the supports' sum agree before the peak (quasi-static)
     assert abs(curve[peak, 2] - curve[peak, 3]) < 0.05 * curve[peak, 1]
+
+
+def test_the_roller_moves_at_the_speed_of_the_scene_s_own_expected_deflection(study, result):
+    """The roller reaches the expected travel, 0.22 sigma_c / E_c l^2 / d (l = 3 d), in 80 wave
+    transit times over the span l / sqrt(E_c / rho): the speed is 0.22 sigma_c / E_c 3
+    sqrt(E_c / rho) / 80, whatever the beam's size."""
+    m = study.initial
+    wave_m_s = math.sqrt(m.E_c * 1e9 / study.specimen.density_kg_m3)
+    assert result["platen_speed_m_s"] == pytest.approx(
+        0.22 * m.sigma_c / (m.E_c * 1e3) * 3 * wave_m_s / 80, rel=1e-9)
 
 
 @pytest.mark.slow

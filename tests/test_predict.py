@@ -10,6 +10,7 @@ import json
 import pytest
 import yaml
 
+from pycal.predict import quantity_row
 from pycal.study import load_study
 
 from .conftest import ROOT, pycal
@@ -79,3 +80,33 @@ def test_pycal_predict_refuses_a_folder_that_is_no_calibration_or_not_this_study
     proc = pycal("predict", folder, path)
     assert proc.returncode == 2 and "calibration_key" in proc.stderr, proc.stderr
     assert proc.stderr.count("\n") == 1
+
+
+def _row(slope_kn: float, identified_kn: bool):
+    """A prediction of mean 4.0 +- 0.1 on 5 packings, slopes 0.5 per E_c (pinned, variance 0.04)
+    and `slope_kn` per kn_ks (step 0.5 each)."""
+    members = [{"status": "ok"}] * 5
+    centre = {"q_MPa": 4.0, "q_se_MPa": 0.1, "members": members}
+    plus = [{"q_MPa": 4.0 + 0.5 * 0.5}, {"q_MPa": 4.0 + slope_kn * 0.5}]
+    minus = [{"q_MPa": 4.0 - 0.5 * 0.5}, {"q_MPa": 4.0 - slope_kn * 0.5}]
+    summary = {"identified": {"E_c": True, "kn_ks": identified_kn},
+               "covariance": {"E_c": {"E_c": 0.04, "kn_ks": 0.0},
+                              "kn_ks": {"E_c": 0.0, "kn_ks": 0.0}}}
+    return quantity_row(centre, plus, minus, "q_MPa", {"E_c": 0.5, "kn_ks": 0.5}, summary,
+                        3.0, 0.0, float("inf"))
+
+
+def test_a_prediction_that_responds_to_an_unpinned_parameter_gets_no_interval():
+    # kn_ks moves it by 0.38 x 0.5 = 0.19 over a step, more than its se 0.1
+    unbounded = _row(0.38, identified_kn=False)
+    assert unbounded["interval"] is None and unbounded["unpinned"] == ["kn_ks"]
+    assert "kn_ks, which the calibration does not pin" in unbounded["note"]
+    # 0.18 x 0.5 = 0.09: within the packings' se, so it does not count
+    bounded = _row(0.18, identified_kn=False)
+    assert bounded["unpinned"] == [] and bounded["interval"] is not None
+    # the parameter part: slope 0.5 per E_c, variance 0.04: se 0.1; with the packings' 0.1,
+    # sqrt(0.02), on Welch's dof (0.02^2 / (1e-4^2 / 4) = 16): t 2.1199 (the t table)
+    half = bounded["interval"][1] - 4.0
+    assert bounded["parameter_se"] == pytest.approx(0.1, rel=1e-12)
+    assert half == pytest.approx(2.1199 * 0.02 ** 0.5, rel=1e-4)
+    assert bounded["consistent"] is False and bounded["error_percent"] == pytest.approx(100 / 3)

@@ -76,6 +76,16 @@ def test_a_tension_run_reports_what_its_curve_cracks_and_packing_say(study, resu
     assert result["free_length_mm"] == pytest.approx(height_m * 1e3 - 2 * 4.0, rel=1e-9)
 
 
+def test_the_grips_open_at_the_speed_of_the_scene_s_own_expected_strain(study, result):
+    """The grips reach the expected extension, 0.7 sigma_c / E_c of the height, in 160 wave
+    transit times H / sqrt(E_c / rho): the height cancels, so the speed is
+    0.7 sigma_c / E_c sqrt(E_c / rho) / 160 (measured: the peak came at 0.40-0.55 of it)."""
+    m = study.initial
+    wave_m_s = math.sqrt(m.E_c * 1e9 / study.specimen.density_kg_m3)
+    assert result["platen_speed_m_s"] == pytest.approx(
+        0.7 * m.sigma_c / (m.E_c * 1e3) * wave_m_s / 160, rel=1e-9)
+
+
 def test_the_checked_in_tension_deck_runs_with_plain_lammps_to_the_same_curve(result,
                                                                               tmp_path):
     """decks/small-tension, run by plain `lmp -in in.tension` from a copy of its folder, writes
