@@ -66,7 +66,7 @@ def main() -> None:
         v, h = s["verified"], s["holdout"]
         p, hw = s["packings"], s["half_width_percent"]
         print(f"| {design} | {sweep} | {packings} ({p['verified']} / {p['holdout']}) | "
-              f"{s['runs_used']} | {fresh_wall_s(cal.used, args.workers):.0f} | "
+              f"{s['runs_used']} | {fresh_wall_s(cal.lab.used, args.workers):.0f} | "
               f"{s['estimate']['E_c']:.4g} | {s['estimate']['sigma_c']:.4g} | "
               f"{v['peak_load_kN']:.4g} | {hw['verified']:.1f} % | {h['peak_load_kN']:.4g} | "
               f"{hw['holdout']:.1f} % | {h['error_percent']['load']:.1f} % | "

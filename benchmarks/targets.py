@@ -67,13 +67,13 @@ def main() -> None:
             runs = ", ".join(f"{s.result.get('peak_load_kN') or 0:.1f} / "
                              f"{s.result.get('peak_displacement_mm') or 0:.3g}"
                              + ("" if s.result.get("status") == "ok"
-                                else f" ({s.result.get('status')})") for s in cal.history)
+                                else f" ({s.result.get('status')})") for s in cal.lab.history)
             e = best.errors
             print(f"| {text} | {runs} | {best.result['peak_load_kN']:.1f} kN (sigma_c "
                   f"{best.x['sigma_c']:.3g}, E_c {best.x['E_c']:.3g}) | "
                   f"{e['peak_load_kN']:.1f} % | {e['peak_displacement_mm']:.1f} % | "
                   f"{wall:.0f} |", flush=True)
-            walls += run_walls(s.result["run_dir"] for s in cal.history
+            walls += run_walls(s.result["run_dir"] for s in cal.lab.history
                                if s.result.get("run_dir"))
             continue
         try:
@@ -82,9 +82,9 @@ def main() -> None:
         except RuntimeError as exc:     # CalibrationStopped: pycal calibrate exits 1
             s, stopped, code = None, str(exc), 1
         wall = time.perf_counter() - start
-        walls += run_walls(cal.used)
+        walls += run_walls(cal.lab.used)
         if s is None:
-            print(f"| {text} | - | {cal.runs} | {wall:.0f} | {code} | - | - | - | {stopped} |",
+            print(f"| {text} | - | {cal.lab.runs} | {wall:.0f} | {code} | - | - | - | {stopped} |",
                   flush=True)
             continue
         e, h = s["error_percent"], s["holdout"]
@@ -99,9 +99,9 @@ def main() -> None:
 def _landing(cal) -> str:
     """The jump's best run (the sweep's centre) against the target, %: load, displacement."""
     centre = cal.fits[0][0]
-    for st in cal.history:
+    for st in cal.lab.history:
         if st.kind in ("initial", "jump") and st.x == centre:
-            return (f"{st.errors[cal.load_keys[0]]:.1f}, {st.errors[cal.load_keys[1]]:.1f}")
+            return (f"{st.errors[cal.lab.load_keys[0]]:.1f}, {st.errors[cal.lab.load_keys[1]]:.1f}")
     return "-"
 
 

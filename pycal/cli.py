@@ -305,7 +305,7 @@ def cmd_calibrate(args) -> int:
         # a valid study whose target this model cannot reach: exit 1, what was run kept
         report = write_stopped(cal, str(exc), folder)
         if args.json:
-            _print_json({"converged": False, "stopped": str(exc), "runs": cal.runs,
+            _print_json({"converged": False, "stopped": str(exc), "runs": cal.lab.runs,
                          "report": str(report)})
         print(f"pycal: {exc} (report: {report})", file=sys.stderr)
         return 1
@@ -427,12 +427,15 @@ def _predict_into(study, store, summary: dict, folder: Path, args) -> dict:
     """Run the study's predictions at the summary's estimate and add their section to the
     folder's report.md (the callers print their lines)."""
     from .predict import predictions_markdown, run_predictions
+    from .report import plot_prediction
 
     predictions = run_predictions(study, store, summary, workers=args.workers,
                                   scheduler=args.scheduler)
+    plotted = tuple(name for name, p in predictions.items()
+                    if plot_prediction(name, p, folder / f"prediction-{name}.png"))
     report = folder / "report.md"
     text = report.read_text().split("\n## Predictions\n")[0]     # a second predict replaces it
-    report.write_text(text.rstrip("\n") + "\n\n" + predictions_markdown(predictions))
+    report.write_text(text.rstrip("\n") + "\n\n" + predictions_markdown(predictions, plotted))
     return predictions
 
 

@@ -269,6 +269,32 @@ def stiffness_slopes(rows: list[dict], x0: dict, parameters: list[str],
     return out
 
 
+def stiffness_target(study, last_sweep: tuple, verified: dict, model, target: dict
+                     ) -> dict | None:
+    """What the lab curve's initial stiffness, as a third target, would pin (`last_sweep`: the
+    calibration's last (centre, steps, fit, rows, members); `model`: its linear model). The
+    stiffness is the lab curve's (10-50 % of its maximum), or, with no curve, the `verified`
+    ensemble's. (The splitting test's alone: a joint study has its other tests' quantities.)"""
+    from .brazilian import initial_slope_kN_per_mm
+    from .optimize import with_stiffness
+    from .sweep import usable_rows
+
+    if study.tests or study.scene != "brazilian":
+        return None
+    centre, steps, _, rows, _ = last_sweep
+    slopes = stiffness_slopes(usable_rows(rows), centre, study.free(),
+                              study.calibration.r2_threshold)
+    curve = study.target.curve
+    stiffness = (initial_slope_kN_per_mm(np.array(curve)) if curve
+                 else verified.get("initial_slope_kN_per_mm"))
+    if not stiffness:
+        return None
+    return {"target_kN_per_mm": stiffness,
+            "source": "the lab curve" if curve else "the verified ensemble (no lab curve)",
+            "slopes": slopes, **with_stiffness(model, slopes, study.free(), steps, target,
+                                               stiffness)}
+
+
 def fit_markdown(fit: Fit, parameters: list[str]) -> str:
     if fit.responses != RESPONSES:
         return _responses_markdown(fit, parameters)

@@ -190,3 +190,14 @@ def search(evaluate: Callable[[float, float], Probe | None], start: Probe,
             # one strength) or a cliff, not the strength
             break
     return probes
+
+
+def probe(result: dict, keys: tuple[str, str], log_s: float, log_e: float) -> Probe:
+    """A jump run's result on the jump's log scales: its two `keys` (the load and the
+    displacement, or a gauge modulus), which teach the search only from a valid,
+    quasi-static test."""
+    load, second = keys
+    return Probe(log_s, log_e, math.log(result[load]), math.log(result[second]),
+                 teaches=(result["status"] == "ok" and result.get("valid") is True
+                          and result.get("quasi_static") is not False),
+                 censored=result["status"] == "no_peak")

@@ -10,7 +10,8 @@ Each predicted quantity gets
 - the ensemble mean at the estimate and its se (the packings' scatter);
 - the parameter uncertainty: the estimate's covariance C (optimize.uncertainty) carried through
   the prediction's own slopes g at the estimate, one +- step per free parameter (the steps the
-  calibration's intervals stand on): var = g^T C g. A parameter the calibration does not pin
+  calibration's intervals stand on), on the prediction's first SLOPE_PACKINGS packings:
+  var = g^T C g. A parameter the calibration does not pin
   has no covariance; a prediction that responds to one (by more than its ensemble se over a
   step) gets no interval, and says which;
 - a 95 % prediction interval, mean +- t q95 sqrt(se^2 + var) (Student's t on the Welch degrees
@@ -31,6 +32,10 @@ from .scene import se_key
 from .study import Study
 
 PREDICTION_SEED_OFFSET = 1000    # a prediction's packings: seeds 1001, 1002, ... of its specimen
+# the slopes' +- step runs use the first two of those packings: the same seeds above and below
+# (common random numbers), so the difference cancels most of the packing scatter; on c35-joint
+# they cost 16 runs a prediction instead of 8 N (a beam run is about 20 s: 10 minutes -> 3)
+SLOPE_PACKINGS = 2
 
 
 def slope_points(estimate: dict, steps: dict) -> list[dict]:
@@ -96,9 +101,11 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
     points = slope_points(summary["estimate"], steps)
     studies = [test.with_microparameters(**x) for _, test, _ in study.predictions
                for x in points]
+    counts = [None if k == 0 else min(SLOPE_PACKINGS, test.specimen.ensemble)
+              for _, test, _ in study.predictions for k in range(len(points))]
     results = run_ensembles(studies, store, workers=workers, scheduler=scheduler,
                             progress=progress, label="predictions",
-                            offset=PREDICTION_SEED_OFFSET)
+                            offset=PREDICTION_SEED_OFFSET, count=counts)
     out = {}
     for i, (name, test, source) in enumerate(study.predictions):
         mine = results[i * len(points): (i + 1) * len(points)]
@@ -138,8 +145,9 @@ def prediction_lines(predictions: dict) -> list[str]:
     return lines
 
 
-def predictions_markdown(predictions: dict) -> str:
-    """report.md's Predictions section: a row per predicted quantity."""
+def predictions_markdown(predictions: dict, plotted: tuple = ()) -> str:
+    """report.md's Predictions section: a row per predicted quantity, then the ensemble curves
+    of the predictions in `plotted` (prediction-NAME.png beside it)."""
     lines = ["## Predictions", "",
              "Tests the calibration never saw, run at the estimate on their own packings "
              "(never fitted). The interval holds the packings' scatter and the estimate's "
@@ -158,4 +166,7 @@ def predictions_markdown(predictions: dict) -> str:
             lines.append(f"| {name}.{q} | {p['scene']} | {len(p['seeds'] or [])} "
                          f"({p['valid_fraction']:.2f}) | {mean} | {par} | {iv} | "
                          f"{r['target']:.4g} ({p['source']}) | {err} | {ok} |")
-    return "\n".join(lines) + "\n"
+    lines.append("")
+    for name in plotted:
+        lines += [f"![{name}: every packing's curve at the estimate](prediction-{name}.png)", ""]
+    return "\n".join(lines)

@@ -87,12 +87,12 @@ def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> di
 def _plot_curves(cal, path: Path) -> None:
     """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
-    t = cal.main[1].target
-    which, compliance = reading(cal.main[1])
+    t = cal.lab.main[1].target
+    which, compliance = reading(cal.lab.main[1])
     best = cal.best()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax in axes:
-        for n, step in enumerate(cal.history):
+        for n, step in enumerate(cal.lab.history):
             c = splitting_curve(step.result.get("run_dir"), which, compliance)
             if not len(c):
                 continue
@@ -120,14 +120,14 @@ def _plot_curves(cal, path: Path) -> None:
 def _plot_history(cal, path: Path) -> None:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
-    n = np.arange(len(cal.history))
+    n = np.arange(len(cal.lab.history))
     labels = {"peak_load_kN": "peak load", "peak_displacement_mm": "displacement at peak"}
-    for r in cal.responses:
-        errors = [s.errors.get(r) for s in cal.history]
+    for r in cal.lab.responses:
+        errors = [s.errors.get(r) for s in cal.lab.history]
         ax.semilogy(n, [np.nan if e is None else max(e, 1e-3) for e in errors], "o-",
                     label=labels.get(r, r))
     ax.axhline(cal.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
-    ax.set_xticks(n, [s.kind for s in cal.history], rotation=45, fontsize=7)
+    ax.set_xticks(n, [s.kind for s in cal.lab.history], rotation=45, fontsize=7)
     ax.set_ylabel("error against target (%)")
     _finish(plt, fig, ax, path)
 
@@ -226,6 +226,63 @@ def _plot_band(result: dict, target: dict, study, path: Path) -> None:
     _finish(plt, fig, ax, path)
 
 
+# a prediction's curve: the load against the reading its scene's strength stands on (the
+# beam's mid-span deflection; the grips' or platens' travel otherwise)
+PREDICTION_ABSCISSA = {"bending": ("deflection_mm", "mid-span deflection (mm)"),
+                       "tension": ("displacement_mm", "grips' opening (mm)")}
+PLATENS = ("displacement_mm", "platens' travel (mm)")
+
+
+def prediction_members(prediction: dict, quantity: str) -> list[tuple[np.ndarray, float]]:
+    """Each ok member's (reading mm, `quantity`) curve and its `quantity`: the load scaled by
+    the run's own quantity over its peak load (a strength is the load over a section factor,
+    w t for tension, 2 t d^2 / (3 l) for a beam), so its maximum is the value it reports."""
+    column, _ = PREDICTION_ABSCISSA.get(prediction["scene"], PLATENS)
+    out = []
+    for m in prediction.get("members") or []:
+        path = Path(m.get("run_dir") or "") / "curve.csv"
+        if m.get("status") != "ok" or not path.is_file():
+            continue
+        result = json.loads((path.parent / "result.json").read_text())
+        value, peak = result.get(quantity), result.get("peak_load_kN")
+        header = path.read_text().split("\n", 1)[0].split(",")
+        if value is None or not peak or column not in header:
+            continue
+        c = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        out.append((np.column_stack([c[:, header.index(column)],
+                                     c[:, header.index("load_kN")] * value / peak]), value))
+    return out
+
+
+def plot_prediction(name: str, prediction: dict, path: Path) -> bool:
+    """A prediction's ensemble at the estimate: every packing's curve in its first quantity's
+    units, their mean +- 1 sd, the prediction's 95 % interval and the target. False (no file)
+    when no packing gave a curve."""
+    quantity, row = next(iter(prediction["quantities"].items()))
+    members = prediction_members(prediction, quantity)
+    if not members:
+        return False
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    grid = np.linspace(0, min(c[-1, 0] for c, _ in members), 200)    # while all still load
+    ys = np.array([np.interp(grid, c[:, 0], c[:, 1]) for c, _ in members])
+    for c, value in members:
+        ax.plot(c[:, 0], c[:, 1], color="0.7", lw=0.8)
+        ax.plot(c[int(np.argmax(c[:, 1])), 0], value, "o", color="0.4", ms=3)
+    mean, sd = ys.mean(axis=0), ys.std(axis=0)
+    ax.fill_between(grid, mean - sd, mean + sd, color="C0", alpha=0.25, label="mean +- 1 sd")
+    ax.plot(grid, mean, color="C0", lw=2, label=f"mean of {len(members)} packings")
+    if row.get("interval"):
+        ax.axhspan(*row["interval"], color="C1", alpha=0.15, label="95 % prediction interval")
+    ax.axhline(row["target"], color="r", ls="--", label=f"target {row['target']:.4g}")
+    _, label = PREDICTION_ABSCISSA.get(prediction["scene"], PLATENS)
+    ax.set_xlabel(label)
+    ax.set_ylabel("load as " + quantity.replace("_MPa", " (MPa)").replace("_", " "))
+    ax.set_title(f"{name} ({prediction['scene']}) at the estimate", fontsize=9)
+    _finish(plt, fig, ax, path)
+    return True
+
+
 def se_against_n(result: dict) -> list[dict]:
     """Running mean of the first n members and the standard error an n-packing ensemble has
     (the full ensemble's sd / sqrt(n)), for n = 1 .. N."""
@@ -248,15 +305,16 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     best = cal.best()
-    if cal.main is None:        # no splitting test: the tests' tables are the report
+    if cal.lab.main is None:        # no splitting test: the tests' tables are the report
         return _write_tests_only(cal, summary, folder, fit, free)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
-    load_key, disp_key = cal.load_keys
-    target = {"peak_load_kN": cal.target[load_key], "peak_displacement_mm": cal.target[disp_key]}
-    main_result = best.result["tests"][cal.jump_test] if study.tests else best.result
+    load_key, disp_key = cal.lab.load_keys
+    target = {"peak_load_kN": cal.lab.target[load_key],
+              "peak_displacement_mm": cal.lab.target[disp_key]}
+    main_result = best.result["tests"][cal.lab.jump_test] if study.tests else best.result
     _plot_curves(cal, folder / "curves.png")
-    cracks = plot_cracks(cal.main[1], main_result["run_dir"], folder / "cracks.png",
+    cracks = plot_cracks(cal.lab.main[1], main_result["run_dir"], folder / "cracks.png",
                          cal.store.root)
     n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
@@ -324,7 +382,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(main_result, target, cal.main[1], folder / "band.png")
+        _plot_band(main_result, target, cal.lab.main[1], folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
@@ -339,16 +397,17 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         lines += [f"| {r['n']} | {r['running_mean_kN']:.4g} | {r['se_kN']:.3g} | "
                   f"{r['se_percent']:.1f} |" for r in se_against_n(main_result)]
         lines.append("")
-    jump_runs = sum(1 for s in cal.history if s.kind == "jump")
+    jump_runs = sum(1 for s in cal.lab.history if s.kind == "jump")
+    first = cal.lab.history[0].result
     lines += ["## The physics jump", "",
-              f"The run at X0 peaked at {cal.history[0].result['peak_load_kN']:.4g} kN, "
-              f"{cal.history[0].result['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
+              f"The run at X0 peaked at {first['peak_load_kN']:.4g} kN, "
+              f"{first['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
               "the laws F ~ strength and d ~ strength / E_c, steps of at most 10x then 3x, a "
               "strength bracket bisected where the load stops following them) moved X0 to the "
               f"sweep centre above, its best run, in {jump_runs} run(s):", "",
               "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
               "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for n, s in enumerate(cal.history):
+    for n, s in enumerate(cal.lab.history):
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
                      f"{s.x['tau_c']:.4g} | {_fmt(s.result.get('peak_load_kN'))} | "
                      f"{_fmt(s.result.get('peak_displacement_mm'))} | "
@@ -362,7 +421,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         how = reading(study)
         cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
-        cmp_init = curve_comparison(splitting_curve(cal.history[0].result["run_dir"], *how),
+        cmp_init = curve_comparison(splitting_curve(cal.lab.history[0].result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
         summary["curve"] = {"initial": cmp_init, "estimate": cmp_best}
         lines += ["## Curve match (the Table 5 analogue)", "",
@@ -390,7 +449,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     if summary.get("left_out_not_quasi_static"):
         lines += [f"{summary['left_out_not_quasi_static']} sweep point(s) were not quasi-static "
                   "and were left out of the fits.", ""]
-    invalid = [(n, s) for n, s in enumerate(cal.history) if s.result.get("valid") is False]
+    invalid = [(n, s) for n, s in enumerate(cal.lab.history) if s.result.get("valid") is False]
     if invalid:
         lines += ["## Runs that were not valid tests", "",
                   "| run | kind | peak load (kN) | why |", "|---:|---|---:|---|"]
@@ -405,7 +464,7 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
     history.json."""
     (folder / "report.md").write_text("\n".join(lines))
     summary = {**summary, "objective_check": misfit(
-        {r: cal.best().result[r] for r in cal.responses}, cal.target,
+        {r: cal.best().result[r] for r in cal.lab.responses}, cal.lab.target,
         cal.study.calibration.objective)}
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
                                                     default=str))
@@ -414,7 +473,7 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
                     "result": {k: s.result.get(k) for k in ("status", "peak_load_kN",
                                                              "peak_displacement_mm",
                                                              "valid_fraction", "run_dir")}}
-                   for s in cal.history], fh, indent=2)
+                   for s in cal.lab.history], fh, indent=2)
     return folder / "report.md"
 
 
@@ -479,13 +538,14 @@ def write_stopped(cal, reason: str, folder: Path) -> Path:
     """The report of a calibration that stopped before its estimate: why, and every run it
     made (each in the store), so a user sees where the target led."""
     folder.mkdir(parents=True, exist_ok=True)
-    load_key, disp_key = cal.load_keys
+    load_key, disp_key = cal.lab.load_keys
     lines = [f"# Calibration of {cal.study.name}: stopped", "", reason, "",
-             f"Target: {_fmt(cal.target.get(load_key))} kN at {_fmt(cal.target.get(disp_key))} mm.",
+             f"Target: {_fmt(cal.lab.target.get(load_key))} kN at "
+             f"{_fmt(cal.lab.target.get(disp_key))} mm.",
              "", "| step | kind | " + " | ".join(PARAMETERS) +
              " | peak load (kN) | displacement (mm) | status | valid | run |",
              "|---:|---|" + "---:|" * len(PARAMETERS) + "---:|---:|---|---|---|"]
-    for n, s in enumerate(cal.history):
+    for n, s in enumerate(cal.lab.history):
         r = s.result
         lines.append(f"| {n} | {s.kind} | " + " | ".join(_fmt(s.x.get(p)) for p in PARAMETERS)
                      + f" | {_fmt(r.get(load_key))} | {_fmt(r.get(disp_key))} | "
@@ -495,7 +555,7 @@ def write_stopped(cal, reason: str, folder: Path) -> Path:
         {"stopped": reason, "history": [{"kind": s.kind, "x": s.x, "errors": s.errors,
                                          "run_dir": s.result.get("run_dir"),
                                          "status": s.result.get("status")}
-                                        for s in cal.history]}, indent=2, default=str))
+                                        for s in cal.lab.history]}, indent=2, default=str))
     return folder / "report.md"
 
 

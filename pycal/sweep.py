@@ -112,3 +112,8 @@ def sweep(study: Study, store: Store, *, workers: int | None = None,
     write_table(folder / "members.csv", member_rows(points, results), MEMBER_COLUMNS)
     write_table(folder / "sweep.csv", rows)
     return folder / "sweep.csv", rows
+
+
+def usable_rows(rows: list[dict]) -> list[dict]:
+    """Sweep rows a fit may use: ok, and quasi-static (a run that is not is no test)."""
+    return [row for row in rows if row["status"] == "ok" and row.get("quasi_static") is not False]

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from pycal.calibrate import Calibration, validity_warning
+from pycal.calibrate import Calibration
 from pycal.ensemble import run_ensemble
+from pycal.lab import validity_warning
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study
@@ -77,9 +78,9 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
                        calibration={"tolerance_percent": 0.5, "iterations": 4})
     cal = Calibration(load_study(path), store, workers=2, progress=False)
     summary = cal.run()
-    estimate = next(s for s in cal.history if s.kind == "estimate")
+    estimate = next(s for s in cal.lab.history if s.kind == "estimate")
     first = max(_error_percent(estimate.result, target).values())
-    later = [s for s in cal.history if s.kind in ("secant", "resweep")]
+    later = [s for s in cal.lab.history if s.kind in ("secant", "resweep")]
     assert first > 0.5 and later, "the first estimate was already within 0.5 %"
     best = max(_error_percent(cal.best().result, target).values())
     assert best < first and cal.best().kind in ("secant", "resweep")
@@ -87,10 +88,10 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
     # the trust region: no secant step moves a free parameter by more than one sweep step
     # from the best point found before it (a 2-step move once took this twin from 1.9 % to 9 %)
     steps = cal.fits[0][1]
-    for i, s in enumerate(cal.history):
+    for i, s in enumerate(cal.lab.history):
         if s.kind != "secant":
             continue
-        before = [h for h in cal.history[1:i] if h.result["status"] == "ok"]
+        before = [h for h in cal.lab.history[1:i] if h.result["status"] == "ok"]
         best_before = min(before, key=lambda h: max(_error_percent(h.result, target).values()))
         for p in ("E_c", "sigma_c"):
             assert abs(s.x[p] - best_before.x[p]) <= steps[p] * (1 + 1e-9), (p, s.x, best_before.x)
@@ -308,11 +309,11 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
 
 
 def _predicting_quick(tmp_path, target_MPa: float, folder: str):
-    """decks/quick with a direct tension prediction of the small rectangle (2 packings)."""
+    """decks/quick with a direct tension prediction of the small rectangle (3 packings)."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     tension = yaml.safe_load((SMALL.parent.parent / "small-tension" / "study.yaml").read_text())
     raw["predict"] = {"tension": {
-        "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 2},
+        "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 3},
         "loading": tension["loading"],
         "target": {"tensile_strength_MPa": target_MPa, "source": "a made-up value"}}}
     path = tmp_path / folder / "study.yaml"
@@ -342,13 +343,14 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     assert second["verified"]["members"] == first["verified"]["members"]
     pred = first["predictions"]["tension"]
     row = pred["quantities"]["tensile_strength_MPa"]
-    assert pred["seeds"] == [1001, 1002]
+    assert pred["seeds"] == [1001, 1002, 1003]
     strengths = [json.loads((Path(m["run_dir"]) / "result.json").read_text())[
         "tensile_strength_MPa"] for m in pred["members"]]
     assert row["mean"] == np.mean(strengths)
-    se = np.std(strengths, ddof=1) / math.sqrt(2)
+    se = np.std(strengths, ddof=1) / math.sqrt(3)
     assert row["se"] == pytest.approx(se, rel=1e-12)
-    # the slopes: the prediction at the estimate +- a step of each free parameter
+    # the slopes: the prediction at the estimate +- a step of each free parameter, on its
+    # first two packings (seeds 1001 and 1002, the same above and below)
     study = load_study(_predicting_quick(tmp_path, 12.0, "c"))
     test = study.predictions[0][1]
     free = list(first["slope_steps"])
@@ -357,14 +359,14 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
         step = min(first["slope_steps"][p], 0.5 * (first["estimate"][p] - 1e-3))
         up, down = run_ensembles(
             [test.with_microparameters(**{**first["estimate"], p: first["estimate"][p] + s})
-             for s in (step, -step)], Store(store_root), progress=False, offset=1000)
+             for s in (step, -step)], Store(store_root), progress=False, offset=1000, count=2)
         means = [np.mean([json.loads((Path(m["run_dir"]) / "result.json").read_text())[
             "tensile_strength_MPa"] for m in r["members"]]) for r in (up, down)]
         g.append((means[0] - means[1]) / (2 * step))
     cov = np.array([[first["covariance"][p][q] for q in free] for p in free])
     var = float(np.array(g) @ cov @ np.array(g))
     assert row["parameter_se"] == pytest.approx(math.sqrt(var), rel=1e-9)
-    dof = (se**2 + var) ** 2 / (se**4 / 1)        # Welch: the packings' part has 1 dof
+    dof = (se**2 + var) ** 2 / (se**4 / 2)        # Welch: the packings' part has 2 dof
     half = stats.t.ppf(0.975, dof) * math.sqrt(se**2 + var)
     assert row["interval"] == pytest.approx([row["mean"] - half, row["mean"] + half], rel=1e-9)
     assert row["consistent"] is bool(abs(row["mean"] - 12.0) <= half)

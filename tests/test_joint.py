@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from pycal import joint
-from pycal.calibrate import Calibration, fitted_compliance
+from pycal.calibrate import Calibration
+from pycal.compliance import fitted_compliance
 from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
@@ -263,10 +264,10 @@ def test_a_held_out_crosshead_reading_carries_the_fitted_compliance_s_error(tmp_
     cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
     held = {"split.peak_load_kN": 40.0, "split.peak_load_se_kN": 2.0,
             "split.peak_displacement_mm": 0.6, "split.peak_displacement_se_mm": 0.03}
-    assert cal._combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.03)
-    cal.compliance_se = 0.001
-    assert cal._combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
-    assert cal._combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
+    assert cal.lab.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.03)
+    cal.lab.compliance_se = 0.001
+    assert cal.lab.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
+    assert cal.lab.combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
 
 
 def test_a_held_out_mean_is_consistent_within_student_s_t_of_its_combined_se(tmp_path, store):
@@ -274,11 +275,12 @@ def test_a_held_out_mean_is_consistent_within_student_s_t_of_its_combined_se(tmp
     2.3646 from the t table) 0.236 kN covers it; on 100 (t 1.9842) 0.198 kN does not. Two se
     (0.2 kN), the rule before, would call both inconsistent."""
     cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
-    assert cal.target["split.peak_load_kN"] == 7.0 and cal.target_se["split.peak_load_kN"] == 0
+    lab = cal.lab
+    assert lab.target["split.peak_load_kN"] == 7.0 and lab.target_se["split.peak_load_kN"] == 0
     for packings, consistent in ((8, True), (100, False)):
         held = {"seeds": list(range(1, packings + 1)), "split.peak_load_kN": 7.22,
                 "split.peak_load_se_kN": 0.1}
-        assert cal._consistent(held, "split.peak_load_kN") is consistent, packings
+        assert cal.lab.consistent(held, "split.peak_load_kN") is consistent, packings
 
 
 COMPLIANT = _mutated(lambda r: (

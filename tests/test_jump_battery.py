@@ -25,5 +25,5 @@ def test_the_jump_lands_a_strip_loaded_c35_target_from_table_2(target, store):
     # the jump's own stop is 5 % on both; measured 2.2 % and 0.6 % (worse of the two) in 7 and 5
     # runs (benchmarks/targets.py --jump-only); 10 % leaves room for another machine's rounding
     # to flip a rough packing's crack path, and is far below the old rule's 85-395 %
-    assert len(cal.history) <= 8
-    assert max(best.errors.values()) < 10.0, (len(cal.history), best.x, best.errors)
+    assert len(cal.lab.history) <= 8
+    assert max(best.errors.values()) < 10.0, (len(cal.lab.history), best.x, best.errors)

@@ -20,6 +20,9 @@ from .conftest import ROOT
 DIGESTS = {
     "c35": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
     "c35-compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
+    "c35-compromise/splitting": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
+    "c35-compromise/compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
+    "c35-compromise/tension": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
     "c35-flat": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
     "c35-joint/splitting": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
     "c35-joint/compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",

@@ -10,8 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pycal.calibrate import BATCH_PACKINGS, Calibration, half_width_percent
+from pycal.calibrate import Calibration
 from pycal.fit import T_MIN, fit_table
+from pycal.lab import BATCH_PACKINGS, half_width_percent
 from pycal.optimize import Z95
 from pycal.study import load_study
 from pycal.sweep import DESIGN_OFFSETS, design
@@ -36,16 +37,16 @@ def test_the_half_width_is_1_96_standard_errors_over_the_mean():
 def test_the_verification_and_the_hold_out_take_their_own_packings(store):
     cal = _calibration(store, verify_packings=8, holdout=16)
     test = cal.study
-    assert cal._plan("first")(test) == (0, 1)
-    assert cal._plan("verify")(test) == (0, 8)             # seeds 1-8
-    assert cal._plan("holdout")(test) == (8, 16)           # seeds 9-24: after the verification's
+    assert cal.lab.plan("first")(test) == (0, 1)
+    assert cal.lab.plan("verify")(test) == (0, 8)             # seeds 1-8
+    assert cal.lab.plan("holdout")(test) == (8, 16)           # seeds 9-24: after the verification's
     # sequential: batches of four, the hold-out after every seed the verification may reach
     seq = _calibration(store, verify_packings=8, holdout=16, precision_percent=5,
                        max_packings=20)
     assert BATCH_PACKINGS == 4
-    assert [seq._plan("verify", b)(test)[1] for b in range(5)] == [8, 12, 16, 20, 20]
-    assert seq._plan("holdout", 0)(test) == (20, 16)       # seeds 21-36
-    assert seq._plan("holdout", 3)(test) == (20, 20)       # capped at max_packings
+    assert [seq.lab.plan("verify", b)(test)[1] for b in range(5)] == [8, 12, 16, 20, 20]
+    assert seq.lab.plan("holdout", 0)(test) == (20, 16)       # seeds 21-36
+    assert seq.lab.plan("holdout", 3)(test) == (20, 20)       # capped at max_packings
 
 
 def test_sequential_verification_stops_at_the_first_batch_within_the_precision(store):
@@ -53,7 +54,7 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     near 28 %. Asked for 30 %, the verification stops at the first multiple of four packings
     whose own mean is that precise, recomputed here from the members' peaks."""
     cal = _calibration(store, precision_percent=30, max_packings=16)
-    step = cal._measure("estimate", cal.study.initial.as_dict())
+    step = cal.lab.measure("estimate", cal.study.initial.as_dict())
     peaks = [m["peak_load_kN"] for m in step.result["members"]]
     _assert_stopped_at_the_first_precise_batch(peaks, 30, 16)
     assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
@@ -166,7 +167,7 @@ def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp
     path.parent.mkdir()
     path.write_text(yaml.safe_dump(raw))
     cal = Calibration(load_study(path), store, workers=2, progress=False)
-    step = cal._measure("estimate", cal.study.initial.as_dict())
+    step = cal.lab.measure("estimate", cal.study.initial.as_dict())
     loads = [m["peak_load_kN"] for m in step.result["members"]]
     _assert_stopped_at_the_first_precise_batch(loads, PRESS_PRECISION, 12)
     assert half_width_percent(step.result, "press.peak_load_kN") == pytest.approx(_half(loads))

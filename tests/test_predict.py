@@ -110,3 +110,37 @@ def test_a_prediction_that_responds_to_an_unpinned_parameter_gets_no_interval():
     assert bounded["parameter_se"] == pytest.approx(0.1, rel=1e-12)
     assert half == pytest.approx(2.1199 * 0.02 ** 0.5, rel=1e-4)
     assert bounded["consistent"] is False and bounded["error_percent"] == pytest.approx(100 / 3)
+
+
+def _fake_run(folder, header, rows, result):
+    """A run folder as a finished run leaves it: curve.csv and result.json (constructed)."""
+    folder.mkdir(parents=True)
+    (folder / "curve.csv").write_text(",".join(header) + "\n" + "\n".join(
+        ",".join(map(str, r)) for r in rows) + "\n")
+    (folder / "result.json").write_text(json.dumps(result))
+    return str(folder)
+
+
+def test_a_prediction_s_curves_are_in_its_strength_s_units_against_its_scene_s_reading(tmp_path):
+    from pycal.report import plot_prediction, prediction_members
+
+    # a beam of span 150 mm, depth 50, thickness 50: f = 3 F l / (2 t d^2) = 0.0018 F (F in N),
+    # so 2.5 kN is 4.5 MPa; its reading is the mid-span deflection, not the roller's travel
+    header = ["displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J", "deflection_mm"]
+    rows = [[0, 0, 0, 0, 0, 0], [0.02, 2.5, 0, 0, 0, 0.01], [0.03, 1.0, 0, 0, 0, 0.012]]
+    strength_MPa = 3 * 2500 * 150 / (2 * 50 * 50**2)
+    run = _fake_run(tmp_path / "r1", header, rows,
+                    {"peak_load_kN": 2.5, "flexural_strength_MPa": strength_MPa})
+    prediction = {"scene": "bending", "members": [
+        {"status": "ok", "run_dir": run}, {"status": "failed", "run_dir": None}],
+        "quantities": {"flexural_strength_MPa": {"target": 4.84, "interval": [4.0, 5.0]}}}
+    (curve, value), = prediction_members(prediction, "flexural_strength_MPa")
+    assert value == pytest.approx(4.5, rel=1e-12)
+    assert curve[:, 0].tolist() == [0, 0.01, 0.012]               # the deflection column
+    assert curve[:, 1] == pytest.approx([0, 4.5, 1.8], rel=1e-12)  # 0.0018 per newton
+    assert plot_prediction("flexure", prediction, tmp_path / "p.png")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # no curve, no picture (and no file)
+    prediction["members"] = prediction["members"][1:]
+    assert not plot_prediction("flexure", prediction, tmp_path / "q.png")
+    assert not (tmp_path / "q.png").exists()

@@ -1,0 +1,295 @@
+"""A calibration's lab: it runs a state point's tests on their packings, reads the crosshead with
+the machine compliance, keeps every step it measured, and judges a step against the targets.
+
+- The measurement plans: which packings each stage runs (`Lab.plan`): the jump its first, the
+  estimate calibration.verify_packings (in batches of BATCH_PACKINGS up to max_packings with
+  calibration.precision_percent), the held-out check fresh seeds after every seed the
+  verification may reach.
+- The judging: a response matches when it is within the tolerance or the 95 % interval of the
+  mean with the target's uncertainty, whichever is wider (`Lab.bounds`); a held-out mean is
+  consistent within Student's t on the Welch degrees of freedom of its parts (`Lab.consistent`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import joint
+from .compliance import check_fit, fitted_compliance, readable
+from .ensemble import valid_count
+from .optimize import Z95, packings_dof, q95, welch_dof
+from .scene import se_key
+from .store import Store
+from .study import Study
+
+BATCH_PACKINGS = 4        # sequential verification and hold-out add packings four at a time
+# an estimate is a calibration of valid tests when at least 3 of 4 packings there are valid
+# (one packing's verdict can flip under a 0.02 % change: the fraction is the figure)
+VALID_FRACTION_REQUIRED = 0.75
+
+
+@dataclass
+class Step:
+    kind: str             # initial, jump, estimate, secant, resweep
+    x: dict
+    result: dict
+    errors: dict = field(default_factory=dict)     # response -> error against its target, %
+    load_keys: tuple = joint.JUMP_KEYS      # the splitting test's load and displacement keys
+    fitted: tuple = ()    # the responses the linear model fits (default: every one with an error)
+    compliance: dict | None = None          # the machine compliance fitted at this step
+
+    @property
+    def responses(self) -> tuple:
+        return self.fitted or tuple(self.errors)
+
+    @property
+    def compliance_read_mm_per_kN(self) -> float | None:
+        """The compliance its crosshead was read with (None: not fitted)."""
+        return None if self.compliance is None else readable(self.compliance["mm_per_kN"])
+
+    @property
+    def response(self) -> np.ndarray:
+        return np.array([self.result[r] for r in self.responses])
+
+    def error_percent(self) -> dict:
+        """The errors against the target under the names of the JSON and the report: the
+        splitting test's load and displacement (None without one)."""
+        load, disp = self.load_keys
+        return {"load": self.errors.get(load), "displacement": self.errors.get(disp)}
+
+
+def errors_percent(result: dict, target: dict) -> dict:
+    """Each target quantity's error, % (infinite where the run gave no value)."""
+    if result.get("status") != "ok":
+        return {r: float("inf") for r in target}
+    return {r: (float("inf") if result.get(r) is None else
+                abs(result[r] - target[r]) / target[r] * 100) for r in target}
+
+
+def half_width_percent(result: dict, key: str) -> float:
+    """The 95 % half-width of an ensemble's mean `key` (its own standard error), % of the
+    mean; infinite with no scatter measured (one packing) or no mean."""
+    mean, se = result.get(key), result.get(se_key(key))
+    if not mean or se is None or len(result.get("seeds") or []) < 2:
+        return float("inf")
+    return 100 * Z95 * se / abs(mean)
+
+
+def validity_warning(valid_fraction: float | None, packings: int) -> str | None:
+    """The warning for an estimate whose packings are too seldom valid tests (None if not)."""
+    if valid_fraction is None or valid_fraction >= VALID_FRACTION_REQUIRED:
+        return None
+    valid = valid_count(valid_fraction, packings)
+    return (f"only {valid} of {packings} packing(s) at the estimate are valid tests (a "
+            f"calibration of valid tests needs {VALID_FRACTION_REQUIRED:.0%}): the splitting "
+            "load there is not the material's tensile strength; see the report")
+
+
+class Lab:
+    def __init__(self, study: Study, store: Store, workers=None, scheduler=None):
+        self.study, self.store = study, store
+        self.workers, self.scheduler = workers, scheduler
+        # every test's target quantities, stacked (test.quantity in a study with tests:)
+        self.target, self.target_se, self.target_dof = joint.targets(study)
+        self.responses = tuple(self.target)
+        # the physics jump aims the splitting test's load and displacement (none: no jump)
+        self.main = joint.primary(study)
+        self.jump_test = self.main[0] if self.main else None
+        self.load_keys = tuple(joint.prefix(self.jump_test) + k for k in joint.JUMP_KEYS)
+        # calibration.compliance: fit: C F takes up the crosshead's displacement, so the linear
+        # model leaves that response out and the jump aims a gauge modulus for E_c instead
+        self.fit_compliance = study.calibration.compliance == "fit"
+        self.jump_tests, self.jump_keys = [self.jump_test], self.load_keys
+        if self.fit_compliance:
+            comp = check_fit(study, self.main)
+            self.jump_tests = [self.jump_test, comp]
+            self.jump_keys = (self.load_keys[0], joint.prefix(comp) + "youngs_modulus_GPa")
+        self.compliance_se = None    # the estimate's fitted C's se, once it is chosen
+        self.compliance_dof = math.inf   # ... and its degrees of freedom
+        self.fitted = tuple(r for r in self.responses
+                            if not (self.fit_compliance and r == self.load_keys[1]))
+        self.fit_target = {r: self.target[r] for r in self.fitted}
+        self.history: list[Step] = []
+        self.runs = 0            # LAMMPS runs this calibration started
+        self.used: set = set()   # every run it read (started now or found in the store)
+
+    def run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
+            record: bool = True, compliance: float | None = None) -> Step:
+        """One state point on every test (`plan(test)`: its seed offset and packings; default
+        its ensemble; `jump_only`: the tests the jump aims, judged by its two quantities).
+        With calibration.compliance: fit the crosshead's reading takes `compliance` (mm/kN),
+        or, when None, the compliance fitted to this very result."""
+        only = self.jump_tests if jump_only else None
+        fitted_c = None
+        study = self.study if compliance is None else self.with_compliance(compliance)
+        result = joint.run_points(study, [x], self.store, only=only, plan=plan,
+                                  workers=self.workers, scheduler=self.scheduler,
+                                  progress=False)[0]
+        self.count_runs([result])
+        if (self.fit_compliance and compliance is None and not jump_only
+                and result["status"] == "ok"):
+            fitted_c = fitted_compliance(result["tests"][self.jump_test], *(
+                f[self.load_keys[1]] for f in (self.target, self.target_se, self.target_dof)))
+            # the same stored runs, read with C F added
+            result = joint.run_points(self.with_compliance(readable(fitted_c["mm_per_kN"])),
+                                      [x], self.store, plan=plan, workers=self.workers,
+                                      scheduler=self.scheduler, progress=False)[0]
+        elif compliance is not None:
+            fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None, "dof": math.inf}
+        aims = ({k: self.target[k] for k in self.jump_keys} if jump_only else self.target)
+        step = Step(kind, dict(x), result, errors_percent(result, aims), self.load_keys,
+                    () if jump_only else self.fitted, fitted_c)
+        if record:
+            self.history.append(step)
+        return step
+
+    def with_compliance(self, compliance_mm_per_kN: float) -> Study:
+        return joint.with_compliance(self.study, self.jump_test, compliance_mm_per_kN)
+
+    def read_with(self, best: Step) -> None:
+        """From now on (the held-out check, the report) the crosshead is read with the
+        estimate's fitted compliance, and its distance from the target carries that C's se."""
+        if best.compliance is None:
+            return
+        self.compliance_se = best.compliance["se_mm_per_kN"]
+        self.compliance_dof = best.compliance["dof"]
+        self.main = (self.jump_test, dict(self.with_compliance(
+            best.compliance_read_mm_per_kN).tests)[self.jump_test])
+
+    def plan(self, stage: str, batch: int = 0):
+        """Each test's (seed offset, packings) at a stage: `first` (the jump: its first
+        packing), `verify` (the estimate: calibration.verify_packings, default the ensemble's
+        N, plus `batch` batches), `holdout` (calibration.holdout, default N, plus `batch`
+        batches, on seeds after every seed the verification may reach)."""
+        cal = self.study.calibration
+
+        def plan(test: Study) -> tuple[int, int]:
+            n = test.specimen.ensemble
+            verify = cal.verify_packings or n
+            if stage == "first":
+                return 0, 1
+            if stage == "verify":
+                return 0, min(verify + batch * BATCH_PACKINGS, max(verify, cal.max_packings))
+            reach = max(verify, cal.max_packings) if cal.precision_percent else verify
+            held = cal.holdout or n
+            return max(n, reach), min(held + batch * BATCH_PACKINGS,
+                                      max(held, cal.max_packings))
+        return plan
+
+    def measure(self, kind: str, x: dict, stage: str = "verify",
+                compliance: float | None = None) -> Step:
+        """The estimate (or the held-out check) on its packings; with
+        calibration.precision_percent, in batches of BATCH_PACKINGS until the 95 % half-width
+        of its own mean load is within it (or max_packings are in, or a run failed).
+        `compliance`: a fitted compliance to read it with (the held-out check takes the
+        verified one's; None: fitted to this step when calibration.compliance is fit)."""
+        cal, batch = self.study.calibration, 0
+        while True:
+            step = self.run(kind, x, plan=self.plan(stage, batch), record=False,
+                            compliance=compliance)
+            packings = len(step.result.get("seeds") or [])
+            if (not cal.precision_percent or step.result.get("status") != "ok"
+                    or packings >= cal.max_packings
+                    or half_width_percent(step.result, self.load_keys[0])
+                    <= cal.precision_percent):
+                break
+            batch += 1
+        self.history.append(step)
+        return step
+
+    def count_runs(self, results: list[dict]) -> None:
+        """Ensemble results' runs: those started now, and every member run read."""
+        self.runs += sum(r["runs"] for r in results)
+        self.used.update(m["run_dir"] for r in results for m in r["members"] if m.get("run_dir"))
+
+    def bounds(self, step: Step) -> dict:
+        """Per response, the distance from the target that counts as a match (same units): the
+        tolerance or the 95 % interval of the mean with the target's uncertainty, the wider."""
+        tol = self.study.calibration.tolerance_percent / 100
+        out = {}
+        for r in self.responses:
+            interval = Z95 * self.combined_se(step.result, r)
+            out[r] = {"bound": max(tol * self.target[r], interval),
+                      "by": "interval" if interval > tol * self.target[r] else "tolerance"}
+        return out
+
+    def se_parts(self, result: dict, r: str) -> list[tuple[float, float]]:
+        """The standard errors an ensemble mean's distance from its target carries, each with
+        its degrees of freedom: the ensemble's own (n - 1), the target's, and for a crosshead
+        displacement read with a fitted compliance, that C's (its se times the mean load: the
+        held-out packings are read with the verified ensemble's C)."""
+        parts = [(result.get(se_key(r)) or 0.0, packings_dof(len(result.get("seeds") or []))),
+                 (self.target_se[r], self.target_dof[r])]
+        if self.compliance_se is not None and r == self.load_keys[1]:
+            parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
+                          self.compliance_dof))
+        return parts
+
+    def combined_se(self, result: dict, r: str) -> float:
+        return math.sqrt(sum(se**2 for se, _ in self.se_parts(result, r)))
+
+    def combined_dof(self, result: dict, r: str) -> float:
+        """The Welch degrees of freedom of `combined_se`."""
+        return welch_dof(self.se_parts(result, r))
+
+    def consistent(self, result: dict, r: str) -> bool:
+        """The held-out mean agrees with the target: within the 95 % quantile of Student's t
+        (its Welch degrees of freedom) of their combined standard error."""
+        return bool(abs(result[r] - self.target[r])
+                    <= q95(self.combined_dof(result, r)) * self.combined_se(result, r))
+
+    def matches(self, step: Step) -> bool:
+        if step.result.get("status") != "ok":
+            return False
+        return all(abs(step.result[r] - self.target[r]) <= b["bound"]
+                   for r, b in self.bounds(step).items())
+
+    def tests_table(self, best: Step, held: Step) -> dict:
+        """Per test and quantity: the target, the verified and held-out means with their se,
+        their errors (%) and whether the held-out mean is consistent with the target."""
+        out = {}
+        for name, test in self.study.named_tests():
+            rows = {}
+            for q in test.target.values():
+                key = joint.prefix(name) + q
+                v, h = best.result.get(key), held.result.get(key)
+                ok = held.result.get("status") == "ok" and h is not None and len(
+                    held.result.get("seeds") or []) > 1
+                rows[q] = {
+                    "target": self.target[key], "target_se": self.target_se[key],
+                    "verified": v, "verified_se": best.result.get(se_key(key)),
+                    "verified_error_percent": best.errors.get(key),
+                    "holdout": h, "holdout_se": held.result.get(se_key(key)),
+                    "holdout_error_percent": held.errors.get(key),
+                    "consistent": bool(ok and self.consistent(held.result, key))}
+            out[name or self.study.name] = {"scene": test.scene, "quantities": rows}
+        return out
+
+    def holdout_summary(self, held: Step) -> dict:
+        r = held.result
+        out = {"seeds": r.get("seeds"), "status": r["status"], "members": r.get("members"),
+               **{k: r.get(k) for k in ("peak_load_kN", "peak_displacement_mm",
+                                        "peak_load_se_kN", "peak_displacement_se_mm",
+                                        "valid_fraction")},
+               "error_percent": held.error_percent()}
+        # consistent: every quantity (see `consistent`); a one-packing hold-out has no
+        # measured scatter, so it cannot be
+        out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
+            self.consistent(r, k) for k in self.responses))
+        return out
+
+    def ensembles_summary(self, best: Step, held: Step) -> dict:
+        """The verified and held-out ensembles' sizes, their mean loads' 95 % half-widths, and
+        the estimate's validity (with the warning when too few of its packings are valid)."""
+        verified, held_seeds = best.result.get("seeds") or [], held.result.get("seeds") or []
+        fraction = best.result.get("valid_fraction")
+        return {"packings": {"sweep": self.study.specimen.ensemble, "verified": len(verified),
+                             "holdout": len(held_seeds)},
+                "half_width_percent": {
+                    "verified": half_width_percent(best.result, self.load_keys[0]),
+                    "holdout": half_width_percent(held.result, self.load_keys[0])},
+                "valid": best.result.get("valid"), "valid_fraction": fraction,
+                "validity_warning": validity_warning(fraction, len(verified) or 1)}
