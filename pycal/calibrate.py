@@ -35,7 +35,7 @@ from . import jump as jump_rules
 from .compliance import compliance_summary
 from .fit import fit_table, stiffness_target
 from .lab import Lab, Step
-from .optimize import LinearModel, misfit, pinning, solve, uncertainty
+from .optimize import LinearModel, misfit, pinning, solve
 from .scene import se_key
 from .store import Store
 from .study import PARAMETERS, Study, StudyError
@@ -349,19 +349,11 @@ class Calibration:
                 centre_steps = {p: v * 2 for p, v in centre_steps.items()}
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above
-        n = study.specimen.ensemble
         held = lab.measure("holdout", best.x, "holdout",
-                             compliance=best.compliance_read_mm_per_kN)
-        response_se = {r: lab.combined_se(best.result, r) for r in lab.fitted}
-        response_dof = {r: lab.combined_dof(best.result, r) for r in lab.fitted}
-        spread = uncertainty(model_used, best.x, free, centre_steps, lab.fit_target,
-                             response_se, fit_used.slope_se, fit_used.x0, response_dof)
-        if n == 1 and not any(lab.target_se.values()):
-            # one packing and an exact target measure no scatter: an interval would be a lie
-            spread["interval"] = {p: None for p in spread["interval"]}
-            spread["covariance"] = None
-            self.notes.append("no intervals: one packing and a target without uncertainty "
-                              "measure no scatter (set specimen.ensemble, or the lab's sd)")
+                           compliance=best.compliance_read_mm_per_kN)
+        spread = lab.intervals(best, model_used, fit_used, centre_steps, self.notes)
+        pinned = pinning(model_used, free, centre_steps, lab.fit_target)
+        pinned["needs"].update(spread.pop("unbounded"))     # too scattered to bound
         return {
             "with_stiffness": stiffness_target(study, self.fits[-1], best.result, model_used,
                                                lab.target),
@@ -377,7 +369,7 @@ class Calibration:
             "objective": misfit({r: best.result[r] for r in lab.responses}, lab.target,
                                 study.calibration.objective),
             **spread,
-            "pinning": pinning(model_used, free, centre_steps, lab.fit_target),
+            "pinning": pinned,
             "slope_steps": {p: centre_steps[p] for p in free},   # what the intervals stand on
             "compliance": compliance_summary(lab.fit_compliance, lab.main,
                                              best.compliance, self.notes),

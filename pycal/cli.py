@@ -467,7 +467,7 @@ def cmd_predict(args) -> int:
                          "its predictions may differ)")
     if not study.predictions:
         raise StudyError(study.path, "predict", "missing: the study has nothing to predict")
-    for key in ("estimate", "covariance", "identified", "slope_steps"):
+    for key in ("estimate", "covariance", "pinned", "slope_steps"):
         if key not in summary:
             raise StudyError(str(path), key, "missing: calibrate again with this pycal")
     summary["predictions"] = _predict_into(study, Store(), summary, folder, args)

@@ -20,7 +20,7 @@ import numpy as np
 from . import joint
 from .compliance import check_fit, fitted_compliance, readable
 from .ensemble import valid_count
-from .optimize import Z95, packings_dof, q95, welch_dof
+from .optimize import Z95, packings_dof, q95, uncertainty, welch_dof
 from .scene import se_key
 from .store import Store
 from .study import Study
@@ -246,6 +246,23 @@ class Lab:
             return False
         return all(abs(step.result[r] - self.target[r]) <= b["bound"]
                    for r, b in self.bounds(step).items())
+
+    def intervals(self, best: Step, model, fit, steps: dict, notes: list[str]) -> dict:
+        """The estimate's 95 % intervals and covariance (optimize.uncertainty) from the
+        verified ensemble's combined se and `fit`'s slopes (`model`, on `steps`). One packing
+        and an exact target measure no scatter: then none (an interval would be a lie), and
+        a note in `notes` says why."""
+        free = self.study.free()
+        response_se = {r: self.combined_se(best.result, r) for r in self.fitted}
+        response_dof = {r: self.combined_dof(best.result, r) for r in self.fitted}
+        spread = uncertainty(model, best.x, free, steps, self.fit_target, response_se,
+                             fit.slope_se, fit.x0, response_dof)
+        if self.study.specimen.ensemble == 1 and not any(self.target_se.values()):
+            spread["interval"] = {p: None for p in spread["interval"]}
+            spread["covariance"] = None
+            notes.append("no intervals: one packing and a target without uncertainty "
+                         "measure no scatter (set specimen.ensemble, or the lab's sd)")
+        return spread
 
     def tests_table(self, best: Step, held: Step) -> dict:
         """Per test and quantity: the target, the verified and held-out means with their se,

@@ -212,8 +212,17 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     uncertainty (`response_se`: the target's and the ensemble's standard errors, combined by the
     caller, plus the fitted slopes' errors times the distance from the fit centre) maps back
     through the pseudo-inverse: Cov(x) = S V_r Sigma_r^-1 U_r^T W C_y W U_r Sigma_r^-1 V_r^T S.
-    Each interval's half-width is q95 of its variance's Welch degrees of freedom (each
-    response's share with `response_dof`, infinite when not given) times its se."""
+    Each interval's half-width h is q95 of its variance's Welch degrees of freedom (each
+    response's share with `response_dof`, infinite when not given) times its se.
+
+    A positive parameter's interval is propagated in log space, where the responses are
+    multiplicative (the load about proportional to the strengths, the displacement to
+    strength / E_c): se(log x) = se(x) / x, so the interval is x exp(+- h / x), which never
+    crosses zero and is the linear one to first order. A parameter whose linear interval would
+    reach zero (h >= x) is not bounded by the data: it is not identified, and `unbounded`
+    says why; `pinned` keeps the directions' verdict (its covariance is still the estimate's,
+    which predictions carry). mu, whose physical range starts at 0, keeps the linear interval,
+    cut at 0."""
     w = np.array([1.0 / abs(target[r]) for r in target])
     s = np.array([abs(steps[p]) for p in free])
     jac = model.jacobian(free, list(target))
@@ -227,15 +236,28 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
     gain = s[:, None] * (vr @ np.diag(1 / svr) @ ur.T) * w[None, :]
     share = gain**2 * var_y[None, :]
     dof = [(response_dof or {}).get(r, math.inf) for r in target]
-    interval = {}
+    pinned_by_data = dict(identified)      # the directions' verdict, before the zero rule
+    interval, unbounded = {}, {}
     for k, p in enumerate(free):
         se = math.sqrt(share[k].sum())
         half = q95(welch_dof(list(zip(np.sqrt(share[k]), dof, strict=True)))) * se
-        interval[p] = [x[p] - half, x[p] + half] if identified[p] else None
+        interval[p] = None
+        if not identified[p]:
+            continue
+        if PHYSICAL_LOWER[p] <= 0:
+            interval[p] = [max(x[p] - half, 0.0), x[p] + half]
+        elif half < x[p]:
+            interval[p] = [x[p] * math.exp(-half / x[p]), x[p] * math.exp(half / x[p])]
+        else:
+            identified[p] = False
+            unbounded[p] = (f"{p}: its 95 % interval would reach zero ({x[p]:.4g} +- "
+                            f"{half:.4g}): the means it stands on scatter too much to bound it; "
+                            "more packings (specimen.ensemble) would narrow it")
     # the estimate's covariance in the pinned directions (predict.py carries it through a
     # prediction's slopes; a direction the data does not pin has none)
     covariance = gain @ np.diag(var_y) @ gain.T
-    return {"interval": interval, "identified": identified,
+    return {"interval": interval, "identified": identified, "pinned": pinned_by_data,
+            "unbounded": unbounded,
             "singular_values": [float(v) for v in sv], "pinned_combinations": combinations,
             "covariance": {p: {q: float(covariance[i, j]) for j, q in enumerate(free)}
                            for i, p in enumerate(free)}}

@@ -71,8 +71,10 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
     slopes = {p: (a[q] - b[q]) / (2 * steps[p]) for p, a, b in zip(free, plus, minus,
                                                                   strict=True)}
     row["slopes"] = slopes
-    identified, cov = summary["identified"], summary.get("covariance")
-    row["unpinned"] = [p for p in free if not identified.get(p)
+    # pinned: in the data's directions (a parameter too scattered to bound still has its
+    # covariance, so its share of the interval is carried, large as it is)
+    pinned, cov = summary["pinned"], summary.get("covariance")
+    row["unpinned"] = [p for p in free if not pinned.get(p)
                        and abs(slopes[p] * steps[p]) > se]
     if cov is None or row["unpinned"]:
         row["note"] = ("no interval: it responds to " + ", ".join(row["unpinned"])
@@ -95,7 +97,7 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
 def run_predictions(study: Study, store, summary: dict, *, workers=None, scheduler=None,
                     progress=False) -> dict:
     """Every prediction of `study` at `summary`'s estimate (a calibration's summary: its
-    estimate, covariance, identified parameters and slope steps): name -> its scene, source,
+    estimate, covariance, pinned parameters and slope steps): name -> its scene, source,
     seeds, valid fraction and a row per target quantity (`quantity_row`)."""
     steps = prediction_steps(summary)
     points = slope_points(summary["estimate"], steps)

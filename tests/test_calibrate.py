@@ -303,8 +303,9 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
         # the jump rescales E_c and sigma_c steps with their centre: half of those
         assert last_steps[p] == pytest.approx(first_steps[p] / 2, rel=1e-12)
         interval = summary["interval"][p]
-        if interval is not None:
-            assert sum(interval) / 2 == pytest.approx(summary["estimate"][p], rel=1e-9)
+        if interval is not None:      # log-space: centred in ratio (its geometric mean)
+            assert math.sqrt(interval[0] * interval[1]) == pytest.approx(
+                summary["estimate"][p], rel=1e-9)
     assert first_centre != last_centre
 
 

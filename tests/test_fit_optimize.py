@@ -300,7 +300,36 @@ def test_an_interval_is_t_wide_on_the_welch_degrees_of_freedom_of_its_responses(
     model = LinearModel({"a": 0.0, "b": 0.0}, {"a": {"sigma_c": 1.0}, "b": {"sigma_c": 1.0}})
     args = (model, {"sigma_c": 5.0}, ["sigma_c"], {"sigma_c": 1.0}, {"a": 1.0, "b": 1.0},
             {"a": 1.0, "b": 1.0})
+    # in log space (see the next test): 5 exp(+- h / 5)
     lo, hi = uncertainty(*args, response_dof={"a": 3, "b": math.inf})["interval"]["sigma_c"]
-    assert (hi - lo) / 2 == pytest.approx(2.178813 * math.sqrt(0.5), abs=1e-6)
+    assert math.log(hi / lo) / 2 * 5.0 == pytest.approx(2.178813 * math.sqrt(0.5), abs=1e-6)
     lo, hi = uncertainty(*args)["interval"]["sigma_c"]
-    assert (hi - lo) / 2 == pytest.approx(1.959964 * math.sqrt(0.5), abs=1e-6)
+    assert math.log(hi / lo) / 2 * 5.0 == pytest.approx(1.959964 * math.sqrt(0.5), abs=1e-6)
+
+
+@pytest.mark.parametrize(("se", "identified"), [(1.27, True), (1.29, False)])
+def test_a_positive_parameter_s_interval_is_log_wide_and_one_reaching_zero_is_not_identified(
+        se, identified):
+    """One response of slope 1 pins sigma_c at 2.5 (target 1, step 1) with a known se: the
+    linear half-width is h = 1.959964 se, so se 1.27 gives h = 2.4892, just short of 2.5, and
+    the interval is 2.5 exp(+- h / 2.5) = [0.9236, 6.767] (worked out by hand); se 1.29 gives
+    h = 2.5284, past 2.5: the linear interval would reach zero, so sigma_c is not identified
+    and the reason names the figures. mu (physical from 0) keeps the linear interval, cut
+    at 0."""
+    model = LinearModel({"a": 0.0}, {"a": {"sigma_c": 1.0}})
+    out = uncertainty(model, {"sigma_c": 2.5}, ["sigma_c"], {"sigma_c": 1.0}, {"a": 1.0},
+                      {"a": se})
+    assert out["identified"]["sigma_c"] is identified
+    if identified:
+        h = 1.959964 * se
+        assert out["interval"]["sigma_c"] == pytest.approx(
+            [2.5 * math.exp(-h / 2.5), 2.5 * math.exp(h / 2.5)], rel=1e-6)
+        assert out["interval"]["sigma_c"] == pytest.approx([0.9236, 6.767], abs=1e-3)
+        assert out["unbounded"] == {}
+    else:
+        assert out["interval"]["sigma_c"] is None
+        assert "sigma_c: its 95 % interval would reach zero (2.5 +- 2.528)" in out[
+            "unbounded"]["sigma_c"]
+    friction = uncertainty(LinearModel({"a": 0.0}, {"a": {"mu": 1.0}}), {"mu": 0.5}, ["mu"],
+                           {"mu": 1.0}, {"a": 1.0}, {"a": 0.5})
+    assert friction["interval"]["mu"] == pytest.approx([0.0, 0.5 + 1.959964 * 0.5], abs=1e-6)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 
 import numpy as np
 import pytest
@@ -217,7 +218,8 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     for p in ("sigma_c", "tau_c"):
         lo, hi = s["interval"][p]
         assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
-    relative = {p: (s["interval"][p][1] - s["interval"][p][0]) / 2 / s["estimate"][p]
+    # the intervals are x exp(+- h / x): h / x is half the log of their ratio
+    relative = {p: math.log(s["interval"][p][1] / s["interval"][p][0]) / 2
                 for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
     assert max(relative, key=relative.get) == "tau_c", relative     # 0.50 against <= 0.20
 

@@ -16,16 +16,19 @@ from pycal.study import load_study
 
 from .conftest import ROOT
 
-# deck (/test) -> SHA-256 of x_m, r_m and bonds (C-contiguous bytes, in that order)
+# deck (/test) -> SHA-256 of x_m, r_m and bonds (C-contiguous bytes, in that order); the C35
+# disc and the C35 rectangle recur (the same specimen keys give the same packing)
+C35_DISC = "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295"
+C35_RECTANGLE = "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3"
 DIGESTS = {
-    "c35": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
-    "c35-compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
-    "c35-compromise/splitting": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
-    "c35-compromise/compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
-    "c35-compromise/tension": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
-    "c35-flat": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
-    "c35-joint/splitting": "55c18def794e85854537fa4eb860ac8268df5904e9ba313afe2682173a848295",
-    "c35-joint/compression": "40efdf0fbdcb742ee1f5b0504221cd2f31a2416d0dd5f9780c9db680a5db11d3",
+    "c35": C35_DISC,
+    "c35-compression": C35_RECTANGLE,
+    "c35-compromise/splitting": C35_DISC,
+    "c35-compromise/compression": C35_RECTANGLE,
+    "c35-compromise/tension": C35_RECTANGLE,
+    "c35-flat": C35_DISC,
+    "c35-joint/splitting": C35_DISC,
+    "c35-joint/compression": C35_RECTANGLE,
     "quick": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
     "small": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
     "small-bending": "8ef89a782188d0d96005556c9bd24d54641009b4de6f31f813f199dde925edb5",

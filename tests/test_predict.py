@@ -89,7 +89,7 @@ def _row(slope_kn: float, identified_kn: bool):
     centre = {"q_MPa": 4.0, "q_se_MPa": 0.1, "members": members}
     plus = [{"q_MPa": 4.0 + 0.5 * 0.5}, {"q_MPa": 4.0 + slope_kn * 0.5}]
     minus = [{"q_MPa": 4.0 - 0.5 * 0.5}, {"q_MPa": 4.0 - slope_kn * 0.5}]
-    summary = {"identified": {"E_c": True, "kn_ks": identified_kn},
+    summary = {"pinned": {"E_c": True, "kn_ks": identified_kn},
                "covariance": {"E_c": {"E_c": 0.04, "kn_ks": 0.0},
                               "kn_ks": {"E_c": 0.0, "kn_ks": 0.0}}}
     return quantity_row(centre, plus, minus, "q_MPa", {"E_c": 0.5, "kn_ks": 0.5}, summary,
