@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -53,9 +56,10 @@ def _error_percent(result, target):
 
 @pytest.mark.slow
 def test_twin_experiment_recovers_the_target(tmp_path, store):
+    # E_c and sigma_c free, the study the CLI tests below calibrate too: their runs are shared
+    # (the joint twins in tests/test_joint.py and the C35 battery sweep all four)
     target = _single_truth(store)
-    path = _twin_study(tmp_path, target, {"E_c": 2.0, "kn_ks": 0.1, "sigma_c": 20.0,
-                                          "tau_c": 50.0})
+    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0})
     summary = Calibration(load_study(path), store, workers=2, progress=False).run()
     # the verified run, read from its own folder, against the truth's peak: within the
     # study's 2 %
@@ -373,3 +377,50 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     assert row["consistent"] is bool(abs(row["mean"] - 12.0) <= half)
     assert second["predictions"]["tension"]["quantities"]["tensile_strength_MPa"][
         "consistent"] is bool(abs(row["mean"] - 99.0) <= half)
+
+
+def _tiny_quick(tmp_path, folder: str):
+    """decks/quick with sigma_c alone free, the cheap design and no iteration: a whole
+    calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs."""
+    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
+    raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir()
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def _what_it_found(out: dict) -> str:
+    """A calibration's figures, byte for byte: the estimate, its intervals, every member's
+    peak (verified and held out), the jump and the history; not where the runs live, how long
+    they took or how many this store already held."""
+    members = [{k: m.get(k) for k in ("seed", "status", "peak_load_kN", "peak_displacement_mm",
+                                      "valid")}
+               for part in (out["verified"], out["holdout"]) for m in part["members"]]
+    history = json.loads((Path(out["report"]).parent / "history.json").read_text())
+    history = history["history"] if isinstance(history, dict) else history
+    steps = [{"kind": h["kind"], "x": h["x"], "errors": h["errors"],
+              **{k: h["result"].get(k) for k in ("status", "peak_load_kN",
+                                                 "peak_displacement_mm")}} for h in history]
+    return json.dumps({"estimate": out["estimate"], "interval": out["interval"],
+                       "jump": out["jump"], "members": members, "history": steps},
+                      sort_keys=True)
+
+
+@pytest.mark.slow
+def test_a_study_gives_the_same_numbers_with_one_worker_two_workers_and_the_session_store(
+        tmp_path, store_root):
+    """The same study, three ways: a fresh store with one worker, a fresh store with two, and
+    this session's store after the other tests of this file (some of its runs stored by them,
+    the rest run now beside theirs). Its figures must be the same to the last bit."""
+    path = _tiny_quick(tmp_path, "tiny")
+    found = []
+    for store, workers in ((tmp_path / "one", "1"), (tmp_path / "two", "2"), (store_root, "2")):
+        env_store = {"PYCAL_RUNS": str(store)}
+        proc = subprocess.run([sys.executable, "-m", "pycal.cli", "calibrate", str(path),
+                               "--json", "--workers", workers], capture_output=True, text=True,
+                              env={**os.environ, **env_store}, timeout=900)
+        assert proc.returncode in (0, 1), proc.stderr
+        found.append(_what_it_found(json.loads(proc.stdout.strip().splitlines()[-1])))
+    assert found[0] == found[1] == found[2]
