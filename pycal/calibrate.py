@@ -46,7 +46,7 @@ TRUST_RADIUS = 1.0        # secant steps: at most one sweep step from the best p
 
 class CalibrationStopped(RuntimeError):
     """A valid study whose calibration cannot reach its target (exit 1, not 2): where it
-    stopped and why. The runs so far stay in the store; `Calibration.history` holds them."""
+    stopped and why. The runs so far stay in the store; `Calibration.lab.history` holds them."""
 
 
 def _worst(errors: dict) -> float:

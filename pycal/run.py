@@ -335,7 +335,9 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     }
     if status in ("timeout", "killed"):     # transient: record nothing as finished
         store.discard(scratch)
-        return with_displacement({**result, "status": "failed" if status == "killed" else
-                                  status, "run_dir": None, "cached": False}, study)
+        # stopped before its end: the partial curve's maximum is no peak, so it reads nothing
+        unread = {q: None for q in scene.quantities if q != "coordination"}
+        return with_displacement({**result, **unread, "status": "failed" if status == "killed"
+                                  else status, "run_dir": None, "cached": False}, study)
     final = store.commit(scratch, key, result)
     return with_displacement({**result, "run_dir": str(final), "cached": False}, study)

@@ -168,6 +168,8 @@ def test_wall_clock_limit_gives_timeout_and_stores_nothing(tmp_path, store_root)
     assert proc.returncode == 1
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["status"] == "timeout" and result["run_dir"] is None
+    # a run stopped by the wall clock is a failed run, never a peak: it reports none
+    assert result.get("peak_load_kN") is None and result.get("peak_displacement_mm") is None
     assert result["wall_s"] < 15
     assert _runs(store_root) == before
 
