@@ -375,6 +375,11 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     half = stats.t.ppf(0.975, dof) * math.sqrt(se**2 + var)
     assert row["interval"] == pytest.approx([row["mean"] - half, row["mean"] + half], rel=1e-9)
     assert row["consistent"] is bool(abs(row["mean"] - 12.0) <= half)
+    # report.md's Predictions section shows the prediction's ensemble curves beside it
+    report = Path(first["report"])
+    assert "## Predictions" in report.read_text()
+    assert "](prediction-tension.png)" in report.read_text()
+    assert (report.parent / "prediction-tension.png").read_bytes()[:4] == b"\x89PNG"
     assert second["predictions"]["tension"]["quantities"]["tensile_strength_MPa"][
         "consistent"] is bool(abs(row["mean"] - 99.0) <= half)
 
