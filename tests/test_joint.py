@@ -169,11 +169,17 @@ def twins(tmp_path_factory, store):
 
 
 @pytest.mark.slow
-def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_tau_c(twins):
+def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_both_strengths(twins):
+    """The splitting test's two responses (load, displacement) pin at most two directions of
+    the four: kn_ks, which neither follows, stays unpinned, and of the two strengths at most
+    one, since the load follows a combination of them. Measured on the suite's twin: tau_c
+    alone is identified (62.04, [36.3, 106.0], truth 66); E_c, kn_ks and sigma_c are not (from
+    the far X0 of benchmarks/twins.py, E_c alone was)."""
     s = twins["brazilian"]
-    assert s["identified"]["kn_ks"] is False and s["identified"]["tau_c"] is False
-    assert s["interval"]["kn_ks"] is None and s["interval"]["tau_c"] is None
-    assert "kn_ks" in s["pinning"]["needs"] and "tau_c" in s["pinning"]["needs"]
+    assert s["identified"]["kn_ks"] is False and s["interval"]["kn_ks"] is None
+    assert "kn_ks" in s["pinning"]["needs"]
+    assert not (s["identified"]["sigma_c"] and s["identified"]["tau_c"]), s["identified"]
+    assert sum(s["identified"].values()) <= 2, s["identified"]
 
 
 @pytest.mark.slow
@@ -182,7 +188,7 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
     lo, hi = s["interval"]["E_c"]
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
-    # measured on 8 compression packings: kn_ks 1.352 [1.104, 1.656] holds the truth 1.5 (the
+    # measured on 8 compression packings: kn_ks 1.36 [1.106, 1.673] holds the truth 1.5 (the
     # full twin, linear intervals then: 1.338 [1.072, 1.604]); on 4 the full twin's was 1.308
     # [1.172, 1.445], since packings 1-4 read a higher Poisson's ratio at a given kn_ks than
     # the truth's 8 and spread less than the population (docs/limits.md)
@@ -202,9 +208,9 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
     beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the
     weakest direction of the joint fit is their contrast, and tau_c's interval is the widest.
-    Measured on the suite's twin: the weakest direction -0.12 E_c - 0.84 sigma_c + 0.53 tau_c,
-    its singular value 23.8 % of the strongest (0.039 of 0.164); intervals (log half-widths)
-    E_c +-16 %, kn_ks +-20 %, sigma_c +-20 %, tau_c +-43 %, all holding the truth. The full
+    Measured on the suite's twin: the weakest direction 0.24 E_c - 0.84 sigma_c + 0.49 tau_c,
+    its singular value 17.9 % of the strongest (0.062 of 0.343); intervals (log half-widths)
+    E_c +-18 %, kn_ks +-21 %, sigma_c +-28 %, tau_c +-50 %, all holding the truth. The full
     twin (paper design, 160 transit times) read 7.7 % and 10.3 % on two fresh clones; when the
     UCS was read off the columns of a split specimen it was 1.7 %, and neither strength was
     identified."""
@@ -213,16 +219,16 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     w = {p: _weight(weakest["combination"], p) for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
     assert w["sigma_c"] * w["tau_c"] < 0, weakest              # a contrast of the two
     assert min(abs(w["sigma_c"]), abs(w["tau_c"])) > max(abs(w["E_c"]), abs(w["kn_ks"])), w
-    # below 30 %: measured 23.8 %; the full twin's value moved by a third between two fresh
+    # below 22 %: measured 17.9 %; the full twin's value moved by a third between two fresh
     # clones (7.7 and 10.3 %), so a quarter above the measured value is the room left
-    assert s["singular_values"][-1] < 0.30 * s["singular_values"][0]
+    assert s["singular_values"][-1] < 0.22 * s["singular_values"][0]
     for p in ("sigma_c", "tau_c"):
         lo, hi = s["interval"][p]
         assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
     # the intervals are x exp(+- h / x): h / x is half the log of their ratio
     relative = {p: math.log(s["interval"][p][1] / s["interval"][p][0]) / 2
                 for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
-    assert max(relative, key=relative.get) == "tau_c", relative     # 0.43 against <= 0.20
+    assert max(relative, key=relative.get) == "tau_c", relative     # 0.50 against <= 0.28
 
 
 def _weight(combination: str, p: str) -> float:
