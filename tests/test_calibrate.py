@@ -386,9 +386,12 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 
 def _tiny_quick(tmp_path, folder: str):
     """decks/quick with sigma_c alone free, the cheap design and no iteration: a whole
-    calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs."""
+    calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs,
+    loaded at 40 transit times, not 160 (a quarter of the steps: whether a run is quasi-static
+    does not matter to whether it is reproducible)."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
+    raw["loading"] = {**raw.get("loading", {}), "transit_times": 40.0}
     raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
     path = tmp_path / folder / "study.yaml"
     path.parent.mkdir()
