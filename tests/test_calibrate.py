@@ -272,6 +272,7 @@ def test_an_estimate_valid_on_fewer_than_three_of_four_packings_is_warned_of(fra
         assert f"only {round(fraction * packings)} of {packings} packing(s)" in text
 
 
+@pytest.mark.slow
 def test_cli_calibrate_with_require_valid_exits_1_on_an_invalid_estimate(tmp_path, store_root):
     """The converged twin above, with calibration.require_valid: its runs are stored, so this
     reads them again. It exits 1 exactly when the verified packing is not a valid test."""
