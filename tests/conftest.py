@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from pycal.run import run_study
 from pycal.store import Store
@@ -28,6 +29,14 @@ def curve_columns(run_dir: str) -> dict[str, np.ndarray]:
         rows = list(csv.reader(f))
     data = np.array(rows[1:], dtype=float)
     return {name: data[:, k] for k, name in enumerate(rows[0])}
+
+
+def write_study(tmp_path: Path, raw: dict, folder: str = "study") -> Path:
+    """`raw` as tmp_path/folder/study.yaml (a study's folder stands for it)."""
+    path = tmp_path / folder / "study.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(raw))
+    return path
 
 
 @pytest.fixture(scope="session")

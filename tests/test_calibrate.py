@@ -23,7 +23,7 @@ from pycal.store import Store
 from pycal.study import load_study
 from pycal.sweep import design, run_points, table_rows
 
-from .conftest import C35, SMALL, pycal
+from .conftest import C35, SMALL, pycal, write_study
 
 TRUTH = {"E_c": 6.0, "kn_ks": 1.2, "mu": 1.0, "sigma_c": 22.0, "tau_c": 40.0}
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
@@ -322,10 +322,7 @@ def _predicting_quick(tmp_path, target_MPa: float, folder: str):
         "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 3},
         "loading": tension["loading"],
         "target": {"tensile_strength_MPa": target_MPa, "source": "a made-up value"}}}
-    path = tmp_path / folder / "study.yaml"
-    path.parent.mkdir()
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return write_study(tmp_path, raw, folder)
 
 
 @pytest.mark.slow
@@ -394,10 +391,7 @@ def _tiny_quick(tmp_path, folder: str):
     raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
     raw["loading"] = {**raw.get("loading", {}), "transit_times": 40.0}
     raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
-    path = tmp_path / folder / "study.yaml"
-    path.parent.mkdir()
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return write_study(tmp_path, raw, folder)
 
 
 def _what_it_found(out: dict) -> str:

@@ -18,7 +18,7 @@ from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
 
-from .conftest import ROOT, curve_columns, pycal
+from .conftest import ROOT, curve_columns, pycal, write_study
 
 SMALL = yaml.safe_load((ROOT / "decks" / "small" / "study.yaml").read_text())
 RECT = yaml.safe_load((ROOT / "decks" / "small-compression" / "study.yaml").read_text())
@@ -33,10 +33,7 @@ JOINT = {
 
 
 def _write(tmp_path, raw, folder="joint"):
-    path = tmp_path / folder / "study.yaml"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return write_study(tmp_path, raw, folder)
 
 
 def test_a_study_with_tests_gives_each_test_its_scene_specimen_loading_and_target(tmp_path):

@@ -13,7 +13,7 @@ import yaml
 from pycal.predict import quantity_row
 from pycal.study import load_study
 
-from .conftest import ROOT, pycal
+from .conftest import ROOT, pycal, write_study
 
 QUICK = yaml.safe_load((ROOT / "decks" / "quick" / "study.yaml").read_text())
 TENSION = yaml.safe_load((ROOT / "decks" / "small-tension" / "study.yaml").read_text())
@@ -23,10 +23,7 @@ JOINT = yaml.safe_load((ROOT / "decks" / "c35-joint" / "study.yaml").read_text()
 
 
 def _write(tmp_path, raw, folder="study"):
-    path = tmp_path / folder / "study.yaml"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump(raw))
-    return path
+    return write_study(tmp_path, raw, folder)
 
 
 def test_a_prediction_is_a_test_of_its_own_with_its_target_s_source(tmp_path):
