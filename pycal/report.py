@@ -245,7 +245,8 @@ def prediction_members(prediction: dict, quantity: str) -> list[tuple[np.ndarray
             continue
         result = json.loads((path.parent / "result.json").read_text())
         value, peak = result.get(quantity), result.get("peak_load_kN")
-        header = path.read_text().split("\n", 1)[0].split(",")
+        with open(path) as fh:
+            header = fh.readline().strip().split(",")
         if value is None or not peak or column not in header:
             continue
         c = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
