@@ -41,12 +41,12 @@ README = [
     ("mapping: sliding contact force ratio mu", 1.0),
     ("mapping: strip modulus, 10 and 20 columns extrapolated, GPa", 10.447),
     ("mapping: strip Poisson's ratio at 20 columns", 0.3374),
-    ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", 74.28),
-    ("small disc, seed 1, initial values: peak load, kN", 6.971),
-    ("small disc E_c x100 over E_c x10: peak load ratio - 1", 1.9e-4),
-    ("C35 at the 8-packing demo estimate, seeds 1-16: mean peak, kN", 26.88),
-    ("C35 at the 8-packing demo estimate, seeds 1-16: CoV", 0.17),
-    ("C35 at the 8-packing demo estimate, seeds 1-16: valid fraction", 15 / 16),
+    ("C35 seed 1 at Table 2 (jaws, ASTM strips): peak load, kN", 82.10),
+    ("small disc (decks/quick, one speed), seed 1, initial values: peak load, kN", 6.971),
+    ("small disc E_c x100 over E_c x10: peak load ratio - 1", 2.1e-4),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: mean peak, kN", 26.36),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: CoV", 0.177),
+    ("C35 at the 8-packing demo estimate, seeds 1-16: valid fraction", 13 / 16),
 ]
 
 
@@ -71,8 +71,10 @@ def measure() -> list[float]:
     c35 = load_study(ROOT / "decks" / "c35" / "study.yaml")
     c35 = replace(c35, specimen=replace(c35.specimen, ensemble=1))
     out.append(run_study(c35, store)["peak_load_kN"])
+    quick = load_study(ROOT / "decks" / "quick" / "study.yaml")       # the README's block
+    out.append(run_study(replace(quick, specimen=replace(quick.specimen, ensemble=1)),
+                         store)["peak_load_kN"])
     small = load_study(ROOT / "decks" / "small" / "study.yaml")
-    out.append(run_study(small, store)["peak_load_kN"])
     stiff, stiffer = (run_study(small.with_microparameters(E_c=e), store)["peak_load_kN"]
                       for e in (90.0, 900.0))
     out.append(stiffer / stiff - 1)

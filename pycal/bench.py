@@ -40,7 +40,8 @@ FAMILIES = [
 ]
 QUICK = {"transit times": [40, 160], "timestep factor": [0.7, 0.5],
          "local damping": [0.0, 0.7], "bond damping": [0.1, 0.3], "bond types": [1, 16, 0]}
-REFERENCE = {"loading.transit_times": 640, "numerics.timestep_factor": 0.2,
+REFERENCE = {"loading.transit_times": 640, "loading.fast_factor": 1.0,    # one slow speed
+             "numerics.timestep_factor": 0.2,
              "numerics.local_damping": 0.0, "numerics.bond_damping": 0.1,
              "numerics.bond_types": 0}          # one type per bond: every bond exact
 RADIUS_SCALES = [1.0, 0.8, 0.65]

@@ -17,7 +17,9 @@ COLUMNS = 7                   # every scene writes seven columns (its CURVE_COLU
 
 
 def read_curve(folder: Path, columns: int = COLUMNS) -> np.ndarray:
-    """curve.txt as rows of `columns` numbers (a line LAMMPS wrote as text is a row of NaN)."""
+    """curve.txt as rows of `columns` numbers (a line LAMMPS wrote as text is a row of NaN).
+    The sample at the switch to the quasi-static speed is written twice, at the end of the fast
+    run and at the start of the slow one (same step, same travel): the second is dropped."""
     path = Path(folder) / "curve.txt"
     if not path.exists() or path.stat().st_size == 0:
         return np.empty((0, columns))
@@ -29,7 +31,9 @@ def read_curve(folder: Path, columns: int = COLUMNS) -> np.ndarray:
             rows.append([float(v) for v in line.split()])
         except ValueError:
             rows.append([float("nan")] * columns)
-    return np.array(rows, dtype=float).reshape(-1, columns)
+    curve = np.array(rows, dtype=float).reshape(-1, columns)
+    repeat = np.r_[False, curve[1:, 0] == curve[:-1, 0]]
+    return curve[~repeat]
 
 
 def work_J(curve: np.ndarray) -> np.ndarray:

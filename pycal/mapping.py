@@ -376,15 +376,15 @@ def _lattice_packing(columns: int, rows: int, radius: float) -> Packing:
 
 def _rectangle_study(scene: str, packing: Packing, micro: Microparameters, speed_m_s: float,
                      max_mm: float, **loading) -> Study:
-    """A rectangle scene's study for a hand-made packing, at a set bearing speed."""
+    """A rectangle scene's study for a hand-made packing, at one set bearing speed."""
     return Study(
         path=Path("mapping"), name=f"{scene}-check", scene=scene,
         specimen=Specimen(width_mm=packing.width_m * 1e3, height_mm=packing.height_m * 1e3,
                           thickness_mm=THICKNESS_M * 1e3,
                           radius_min_mm=float(packing.r_m.min()) * 1e3,
                           radius_max_mm=float(packing.r_m.max()) * 1e3),
-        loading=Loading(platens="flat", platen_speed_m_s=speed_m_s, max_displacement_mm=max_mm,
-                        **loading),
+        loading=Loading(platens="flat", platen_speed_m_s=speed_m_s, fast_factor=1.0,
+                        max_displacement_mm=max_mm, **loading),
         numerics=replace(Numerics(), local_damping=0.7, output_every=200),
         initial=micro)
 

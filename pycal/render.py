@@ -41,6 +41,11 @@ LOAD_LAW = 0.5
 # 0.5, 0.25, 0.1; docs/model.md "The moment factor"), so the loading rate follows it; 1 at beta 1
 BETA_EXPONENT = 0.25
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
+# the loading protocol's switch to the quasi-static speed comes, at the latest, once this share
+# of the bonds has broken (templates/run.lmp.j2): on decks/c35 a lone bond under a strip broke at
+# 0.27 of the peak's travel, and the damage before the peak began past 0.8 of it (0.2 % is 4 of
+# C35's 1,916 bonds)
+SWITCH_BROKEN_FRACTION = 0.002
 MAX_DISPLACEMENT_OVER_DIAMETER = 0.2    # past 20 % of the diameter a disc is no longer tested
 STRIP_BINS = 8          # radius bins of the discs under a strip: one contact stiffness each
 END_DEPTH_OVER_RMAX = 2.0   # lateral gauge discs: centres within 2 r_max of the outline ...
@@ -232,6 +237,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "bearing_radius_m": bearing_curvature_radius_m(study),
         "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
         "max_over_diameter": MAX_DISPLACEMENT_OVER_DIAMETER,
+        "switch_broken_fraction": SWITCH_BROKEN_FRACTION,
         "diameter_m": 2 * disc_r,
     }
     ctx["bond_type_of"] = type_of      # the data file's tables are made only when rendered
@@ -287,7 +293,8 @@ def scene_context(study: Study, packing: Packing, deck_name: str) -> dict:
         "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
         "specimen_hash": specimen_hash(study.specimen), "box_z_m": float(packing.r_m.max()),
         **study.initial.as_dict(), **asdict(study.loading), **asdict(study.numerics),
-        "density_kg_m3": study.specimen.density_kg_m3, "bond_type_of": type_of}
+        "density_kg_m3": study.specimen.density_kg_m3, "bond_type_of": type_of,
+        "switch_broken_fraction": SWITCH_BROKEN_FRACTION}
 
 
 def write_scene_deck(study: Study, packing: Packing, folder: Path, template: str, ctx: dict,

@@ -121,8 +121,8 @@ TIMING_SECTIONS = ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other")
 
 
 def _log_facts(folder: Path) -> dict:
-    """Timestep, loading, steps and the timing breakdown from log.lammps (one pass; the last
-    occurrence of each wins)."""
+    """Timestep, loading, steps and the timing breakdown from log.lammps (one pass; steps and
+    times summed over the deck's two runs, the last occurrence of anything else wins)."""
     path = folder / "log.lammps"
     facts = {"steps": 0, "timeout": False}
     if not path.exists():
@@ -141,19 +141,26 @@ def _log_facts(folder: Path) -> dict:
                 if m:
                     facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(
                         float, m.groups())
+            elif line.startswith("pycal: slow_from_step"):
+                m = re.match(r"pycal: slow_from_step (\S+) fast_speed_m_s (\S+)", line)
+                if m:
+                    facts["switch_step"] = int(float(m.group(1)))
+                    facts["fast_speed_m_s"] = float(m.group(2))
             elif line.startswith("pycal: discs_left"):
                 facts["discs_left"] = int(float(line.split()[2]))
             elif line.startswith("Loop time of"):
                 m = re.match(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps", line)
-                if m:
-                    facts["loop_s"], facts["steps"] = float(m.group(1)), int(m.group(2))
+                if m:       # one per run: the fast one, then the slow one
+                    facts["loop_s"] = facts.get("loop_s", 0.0) + float(m.group(1))
+                    facts["steps"] += int(m.group(2))
             elif "Wall time limit reached" in line:
                 facts["timeout"] = True
             elif "|" in line:          # the timing table: section | min | avg | max | ...
                 cells = [c.strip() for c in line.split("|")]
                 if cells[0] in TIMING_SECTIONS and len(cells) > 2:
+                    name = f"time_{cells[0].lower()}_s"
                     try:
-                        facts[f"time_{cells[0].lower()}_s"] = float(cells[2])
+                        facts[name] = facts.get(name, 0.0) + float(cells[2])
                     except ValueError:
                         pass
     return facts
@@ -181,8 +188,15 @@ def _read_dump_blocks(path: Path):
             i += 1
 
 
-def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float,
-                    speed_m_s: float) -> np.ndarray:
+def travel_mm(step: float, facts: dict) -> float:
+    """The bearings' travel at `step`: fast_factor times the quasi-static speed up to the switch,
+    the quasi-static speed after it (templates/run.lmp.j2)."""
+    slow = facts["platen_speed_m_s"]
+    fast, switch = facts.get("fast_speed_m_s", slow), facts.get("switch_step", float("inf"))
+    return 1e3 * facts["timestep_s"] * (fast * min(step, switch) + slow * max(step - switch, 0))
+
+
+def classify_breaks(folder: Path, study: Study, packing: Packing, facts: dict) -> np.ndarray:
     """Broken bonds as rows (x_mm, y_mm, displacement_mm, mode) with mode 0 tensile, 1 shear.
 
     LAMMPS breaks a bond when Fr/F_rc + |Fs|/F_sc + |Tb|/T_bc >= 1 (twist is inert in 2D). A
@@ -239,7 +253,7 @@ def classify_breaks(folder: Path, study: Study, packing: Packing, dt_s: float,
                 shear_share = shear / (tau * bt.area_m2)
                 mode = int(shear_share > tensile_share)
         out.append((x_m * 1e3, y_m * 1e3,
-                    step_broken * dt_s * speed_m_s * 1e3, mode))
+                    travel_mm(step_broken, facts), mode))
     return np.array(out)
 
 
@@ -261,7 +275,8 @@ def _status(outcome: str, message: str, curve: np.ndarray, study: Study, facts: 
         # a collapse moves discs no faster than the jaws knock them (at most twice their
         # speed); a blow-up far faster (small disc: this bound is 3e-4 J, the tau_c = 0.01
         # collapse reached 7e-7 J, timestep-factor-1.4 blow-ups 0.06-0.6 J)
-        knocked_J = 0.5 * facts.get("mass_kg", 0.0) * (2 * facts.get("platen_speed_m_s", 0.0)) ** 2
+        speed = facts.get("fast_speed_m_s", facts.get("platen_speed_m_s", 0.0))
+        knocked_J = 0.5 * facts.get("mass_kg", 0.0) * (2 * speed) ** 2
         if int(np.argmax(curve[:, 1])) < EARLY_SAMPLES and curve[:, 4].max() <= knocked_J:
             # energy with no work: the jaws knocked discs loose at the first touch, and those
             # fly on (measured at tau_c = 0.01 MPa: the load is 0 from the second sample)
@@ -312,7 +327,7 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     if status in ("failed", "unstable") and outcome != "done":
         reason = f"{reason}\n--- last lines of log.lammps ---\n{_tail(scratch / 'log.lammps')}"
     dt_s, speed = facts.get("timestep_s"), facts.get("platen_speed_m_s")
-    cracks = (classify_breaks(scratch, study, packing, dt_s, speed) if dt_s and speed
+    cracks = (classify_breaks(scratch, study, packing, facts) if dt_s and speed
               else np.empty((0, 4)))
     for name in ("bonds.dump", "atoms.dump"):        # snapshots served their purpose
         (scratch / name).unlink(missing_ok=True)
@@ -321,7 +336,9 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     result = {
         "status": status, "reason": reason, "scene": scene.name,
         **scene.read_result(curve, cracks, study, packing, status),
-        "platen_speed_m_s": speed,
+        "platen_speed_m_s": speed, "fast_speed_m_s": facts.get("fast_speed_m_s"),
+        "slow_from_mm": (travel_mm(facts["switch_step"], facts)
+                         if dt_s and speed and "switch_step" in facts else None),
         "max_displacement_mm": facts.get("max_displacement_mm"), "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),

@@ -106,9 +106,15 @@ class Loading:
                                   lo=1, open_lo=True)
     platen_speed_m_s: float | None = key(None, "the bearings' closing speed (each half of it); "
                                          "none: from transit_times", "m/s", positive=True)
-    transit_times: float = key(40.0, "time to the expected peak in wave transit times across "
-                               "the specimen: the quasi-static margin (compression: 160)", "-",
-                               positive=True)
+    transit_times: float = key(80.0, "time to the expected peak in wave transit times across "
+                               "the specimen at the quasi-static speed: the quasi-static margin "
+                               "(compression, tension: 160; bending: 80)", "-", positive=True)
+    fast_factor: float = key(8.0, "the bearings move this many times faster until the switch "
+                             "to the quasi-static speed (1: one speed throughout; compression, "
+                             "tension, bending: 1)", "-", lo=1)
+    slow_from: float = key(0.7, "the switch: past this fraction of the expected peak's travel, "
+                           "or once 0.2 % of the bonds have broken, whichever comes first", "-",
+                           lo=0, hi=1)
     drop_fraction: float = key(0.3, "stop once the load fell this far below its maximum", "-",
                                lo=0, hi=1, open_lo=True, open_hi=True)
     max_displacement_mm: float | None = key(None, "... or at this bearing travel; none: ten "
@@ -376,6 +382,11 @@ RECTANGLE_TRANSIT_TIMES = 160.0
 # ... and the bending scene's over its span: 80 (small beam, packings 1-4: the mean flexural
 # strength 26.30 +- 1.39 MPa at 80, 26.32 +- 1.33 at 160, all valid; docs/model.md)
 BENDING_TRANSIT_TIMES = 80.0
+# the rectangle scenes load at one speed unless told (benchmarks/protocol.py --test, c35-joint's
+# estimate, 8 packings): two speeds (x8 to 0.7) cost a third to a fifth of the steps, but a
+# beam rang at the switch (1 of 8 not quasi-static; at 0.5 the ringing tripped the stop rule in
+# 4 of 8) and the compression peak moved +5.7 +- 4 %, which 8 packings cannot resolve
+RECTANGLE_FAST_FACTOR = 1.0
 
 
 def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loading: dict):
@@ -424,7 +435,8 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
                              "grips leave less than half the height free")
     transit = (loading.transit_times if "transit_times" in raw_loading
                else BENDING_TRANSIT_TIMES if scene == "bending" else RECTANGLE_TRANSIT_TIMES)
-    return specimen, replace(loading, platens="flat", transit_times=transit)
+    fast = loading.fast_factor if "fast_factor" in raw_loading else RECTANGLE_FAST_FACTOR
+    return specimen, replace(loading, platens="flat", transit_times=transit, fast_factor=fast)
 
 
 def _strip(file, raw) -> Strip | None:

@@ -31,6 +31,16 @@ def curve_columns(run_dir: str) -> dict[str, np.ndarray]:
     return {name: data[:, k] for k, name in enumerate(rows[0])}
 
 
+def lammps_curve(path: Path) -> np.ndarray:
+    """curve.txt as LAMMPS wrote it, less the sample written twice where the bearings switch to
+    the quasi-static speed (the end of the fast run and the start of the slow one share a
+    step); a one-speed deck has no such sample."""
+    curve = np.loadtxt(path, comments="#", ndmin=2)
+    repeat = np.flatnonzero(curve[1:, 0] == curve[:-1, 0]) + 1
+    assert len(repeat) <= 1, repeat          # one switch at most
+    return np.delete(curve, repeat, axis=0)
+
+
 def write_study(tmp_path: Path, raw: dict, folder: str = "study") -> Path:
     """`raw` as tmp_path/folder/study.yaml (a study's folder stands for it)."""
     path = tmp_path / folder / "study.yaml"

@@ -19,7 +19,7 @@ from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study
 
-from .conftest import C35, SMALL, pycal
+from .conftest import C35, SMALL, lammps_curve, pycal
 
 
 def _curve(result) -> np.ndarray:
@@ -66,9 +66,10 @@ def test_a_stored_run_judged_again_with_its_own_rule_gives_its_own_verdict(small
     rules = validity_rules(small_study)
     radius_mm = small_study.specimen.diameter_mm / 2
     again = judge_again(small_result["run_dir"], radius_mm, rules)
-    for key in ("valid", "invalid_reason", "initiation_y_mm", "split_coverage",
-                "centre_band_ratio"):
+    for key in ("valid", "invalid_reason", "split_coverage", "centre_band_ratio"):
         assert again[key] == small_result[key], key
+    # cracks.csv keeps 8 significant digits of a break's position
+    assert math.isclose(again["initiation_y_mm"], small_result["initiation_y_mm"], rel_tol=1e-8)
     start = again["initiation_offset_ratio"]
     assert start is not None
     tighter = replace(rules, centre_band_ratio=0.99 * start)
@@ -160,8 +161,9 @@ def test_scene_rate_makes_stiffer_discs_the_same_problem(small_study, store):
     assert stiff["status"] == stiffer["status"] == "ok"
     assert stiffer["platen_speed_m_s"] == pytest.approx(stiff["platen_speed_m_s"] / 10 ** 0.5,
                                                         rel=1e-9)      # v ~ sigma_c / sqrt(E_c)
-    # measured: loads equal to 1.9e-4 (the strain left at 1e-4 still shifts the contacts a
-    # little), so 5e-4; the peaks fall on the same sample, so the platens' displacements scale
+    # measured: loads equal to 2.1e-4 (1.9e-4 at one speed; the strain left at 1e-4 still
+    # shifts the contacts a little), so 5e-4; the peaks fall on the same sample, so the
+    # platens' displacements scale
     # exactly, and the disc's own (read from where the contacts sit) as the loads do (5.6e-5)
     assert stiffer["peak_load_kN"] == pytest.approx(stiff["peak_load_kN"], rel=5e-4)
     assert stiffer["platen_displacement_mm"] == pytest.approx(
@@ -204,7 +206,7 @@ def test_rendered_deck_runs_with_plain_lammps(small_result, tmp_path):
     lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian"], cwd=tmp_path / "deck",
                          capture_output=True, text=True, timeout=600)
     assert lmp.returncode == 0, lmp.stdout[-2000:]
-    curve = np.loadtxt(tmp_path / "deck" / "curve.txt")
+    curve = lammps_curve(tmp_path / "deck" / "curve.txt")
     # the same deck pycal runs: the same curve, to the printed digits
     ours = _curve(small_result)
     assert curve.shape == ours.shape
@@ -243,7 +245,7 @@ def test_the_moment_factor_is_bit_identical_at_1_and_lmp_var_beta_reaches_every_
     assert lmp() == with_beta
     (deck / "bonds.lmp").write_text(bonds)
     lmp("-var", "beta", "0.3")
-    curve = np.loadtxt(deck / "curve.txt")
+    curve = lammps_curve(deck / "curve.txt")
     ours = run_study(load_study(SMALL).with_microparameters(beta=0.3), store)
     theirs = _curve(ours)
     assert curve.shape == theirs.shape
@@ -272,7 +274,7 @@ def test_cundall_damping_is_defined_only_when_its_coefficient_is_not_zero(small_
     assert lmp.returncode == 0, lmp.stdout[-2000:]
     log = (tmp_path / "deck" / "log.lammps").read_text()
     assert ("0.7", "0.7") in [m.groups() for m in defined.finditer(log)]
-    damped, ours = np.loadtxt(tmp_path / "deck" / "curve.txt"), _curve(small_result)
+    damped, ours = lammps_curve(tmp_path / "deck" / "curve.txt"), _curve(small_result)
     # the kinetic energy (column 4) over the first half of the travel to the peak
 
     def early_kinetic(c):
@@ -355,7 +357,7 @@ def test_a_strip_deck_runs_with_plain_lammps_and_its_modulus_is_live(store_root,
         lmp = subprocess.run([lmp_executable(), "-in", "in.brazilian", *extra],
                              cwd=tmp_path / "deck", capture_output=True, text=True, timeout=600)
         assert lmp.returncode == 0, lmp.stdout[-2000:]
-        runs[modulus] = np.loadtxt(tmp_path / "deck" / "curve.txt")
+        runs[modulus] = lammps_curve(tmp_path / "deck" / "curve.txt")
     assert np.allclose(runs[None], _curve(ours), rtol=1e-6, atol=1e-9)
 
     study = load_study(SMALL, [item for item in STRIP_SET if item != "--set"])

@@ -55,11 +55,14 @@ def _unfinished(root: Path) -> list:
 def test_lammps_error_mid_run_is_failed_and_the_sweep_goes_on(tmp_path, monkeypatch):
     broken = tmp_path / "templates"
     shutil.copytree(SHIPPED_TEMPLATES, broken)
-    deck = broken / "in.brazilian.j2"
+    # between the two runs of decks/small's two-speed loading (templates/run.lmp.j2): after
+    # the fast one, before the slow one
+    deck = broken / "run.lmp.j2"
     text = deck.read_text()
-    last_run = text.rindex("\nrun ")
-    deck.write_text(text[:last_run] + '\nrun 300\nif "${sigma_c} > 34" then '
-                    '"this_is_not_a_lammps_command"' + text[last_run:])
+    marker = "run             ${last_step} upto\n"
+    fast_run = text.index(marker) + len(marker)
+    deck.write_text(text[:fast_run] + 'if "${sigma_c} > 34" then "this_is_not_a_lammps_command"\n'
+                    + text[fast_run:])
     monkeypatch.setenv("PYCAL_TEMPLATES", str(broken))
     study = load_study(SMALL)
     points = design(study.initial.as_dict(), {"sigma_c": 5.0}, ["sigma_c"])

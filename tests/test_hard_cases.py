@@ -59,14 +59,17 @@ def test_edge_of_the_accepted_range_runs_ok_and_quasi_static(grid, case):
 def test_frictionless_contacts_need_a_slower_rate_and_are_flagged_until_then(small_study,
                                                                              store):
     """mu = 0: nothing damps sliding between discs whose bonds broke, so their kinetic energy,
-    inertia of the loading, falls only as the rate does (about 1 / N). At the small disc's 160
-    transit times it is flagged; at four times slower it must be quasi-static, and the
-    kinetic share must have fallen by more than half."""
-    fast, slow = (run_study(_study(small_study, {"mu": 0.0}, {"loading.transit_times": n}),
-                            store) for n in (160.0, 640.0))
+    inertia of the loading, falls only as the rate does (about 1 / N). At one speed of the small
+    disc's 160 transit times it is flagged; at four times slower it must be quasi-static, and
+    the kinetic share must have fallen by more than half. With two speeds nothing damps what
+    the fast phase set moving either: at 640 transit times it is still flagged."""
+    fast, slow, two = (run_study(_study(small_study, {"mu": 0.0},
+                                        {"loading.transit_times": n, "loading.fast_factor": f}),
+                                 store) for n, f in ((160.0, 1.0), (640.0, 1.0), (640.0, 4.0)))
     assert fast["quasi_static"] is False and "not quasi-static" in fast["invalid_reason"]
     assert slow["quasi_static"] is True
     assert slow["kinetic_to_work_at_peak"] < 0.5 * fast["kinetic_to_work_at_peak"]
+    assert two["quasi_static"] is False and "not quasi-static" in two["invalid_reason"]
 
 
 def test_a_ten_times_softer_disc_peaks_ten_times_further(grid, small_result):

@@ -125,7 +125,8 @@ def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
         getattr(mapping, f"{scenario}_pair")(folder, MICRO)
         packing = mapping._pair(1.0e-3, 1.5e-3, 0.0, True)
         assert packing.thickness_m == mapping.THICKNESS_M
-        cracks = classify_breaks(folder, study, packing, mapping._dt(MICRO, packing), 1.0)
+        cracks = classify_breaks(folder, study, packing, {"timestep_s": mapping._dt(MICRO, packing),
+                                                          "platen_speed_m_s": 1.0})
         assert len(cracks) == 1 and cracks[0, 3] == mode, (scenario, cracks)
 
 

@@ -257,7 +257,8 @@ ALLOWED_COMMANDS = {
     "variable", "units", "dimension", "boundary", "atom_style", "newton", "comm_modify",
     "special_bonds", "read_data", "neighbor", "neigh_modify", "set", "pair_style", "pair_coeff",
     "bond_style", "bond_coeff", "timestep", "region", "group", "fix", "compute", "dump",
-    "dump_modify", "thermo", "thermo_style", "thermo_modify", "timer", "run", "print", "echo"}
+    "dump_modify", "thermo", "thermo_style", "thermo_modify", "timer", "run", "print", "echo",
+    "unfix"}
 
 
 def test_rendered_deck_holds_only_known_commands(tmp_path, store_root):

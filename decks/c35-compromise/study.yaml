@@ -51,6 +51,8 @@ tests:
       # demo at beta 1 loses 1 of 32 at 40, at half the wall: docs/measurements.md "Why some
       # of the demo's packings are not valid tests", 30 of 32 valid at 40, 32 of 32 at 80)
       transit_times: 80
+      fast_factor: 1         # one speed, as its figures in the docs were measured (the two-speed
+                             # default was measured on decks/c35: benchmarks/protocol.py)
       strip: {thickness_mm: 4, width_mm: 15, modulus_GPa: 3.0}
     target:
       peak_load_kN: 27.29

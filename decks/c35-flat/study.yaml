@@ -15,6 +15,8 @@ specimen:
 loading:
   platens: flat
   drop_fraction: 0.3
+  transit_times: 40          # one speed at the rate before two speeds, as its figures in the
+  fast_factor: 1             # docs were measured (two speeds: benchmarks/protocol.py, decks/c35)
 numerics:
   timestep_factor: 0.5
 initial:

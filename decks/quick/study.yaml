@@ -19,6 +19,8 @@ specimen:
 loading:
   platens: jaws
   transit_times: 160         # the coarse small disc needs a slower rate than C35
+  fast_factor: 1             # one speed: the README's tour is measured so (at x4, as decks/small,
+                             # the sweep round X0 could not reach the twin's target by optimize)
   drop_fraction: 0.3
 numerics:
   timestep_factor: 0.5

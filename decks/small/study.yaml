@@ -11,6 +11,7 @@ specimen:
 loading:
   platens: jaws
   transit_times: 160       # its coarse 143-disc packing needs a slower rate than C35 (benchmarks/loading_rate.py)
+  fast_factor: 4           # and a gentler fast phase: at 8, 2 of 16 packings were not quasi-static (benchmarks/protocol.py)
   drop_fraction: 0.3
 numerics:
   timestep_factor: 0.5
