@@ -111,7 +111,7 @@ class Loading:
                                "(compression, tension: 160; bending: 80)", "-", positive=True)
     fast_factor: float = key(8.0, "the bearings move this many times faster until the switch "
                              "to the quasi-static speed (1: one speed throughout; compression, "
-                             "tension, bending: 1)", "-", lo=1)
+                             "tension, bending, and a given platen_speed_m_s: 1)", "-", lo=1)
     slow_from: float = key(0.7, "the switch: past this fraction of the expected peak's travel, "
                            "or once 0.2 % of the bonds have broken, whichever comes first", "-",
                            lo=0, hi=1)
@@ -814,8 +814,11 @@ def _test(path: Path, raw: dict) -> dict:
         raise StudyError(path, "scene", f"must be one of {', '.join(SCENES)}, got {scene!r}")
     specimen = _section(path, "specimen", raw.get("specimen"))
     loading = _section(path, "loading", raw.get("loading"))
-    specimen, loading = _scene_specimen(path, scene, specimen, loading,
-                                        _mapping(path, "loading", raw.get("loading")))
+    raw_loading = _mapping(path, "loading", raw.get("loading"))
+    if "platen_speed_m_s" in raw_loading and "fast_factor" not in raw_loading:
+        # a speed in m/s is the speed a user wants, throughout: one speed unless told
+        loading = replace(loading, fast_factor=1.0)
+    specimen, loading = _scene_specimen(path, scene, specimen, loading, raw_loading)
     if specimen.radius_min_mm > specimen.radius_max_mm:
         raise StudyError(path, "specimen.radius_min_mm", "radius range is backwards: "
                          f"radius_min_mm {specimen.radius_min_mm} > radius_max_mm "

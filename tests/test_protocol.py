@@ -11,7 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
+from pycal.render import render_deck
 from pycal.run import run_study
+from pycal.specimen import load_packing
+from pycal.store import Store
 from pycal.study import load_study
 
 from .conftest import SMALL
@@ -78,3 +81,17 @@ def test_the_bearings_slow_down_once_more_than_0_2_percent_of_the_bonds_have_bro
     steps_of_rows = np.arange(len(travel)) * every
     assert np.allclose(np.sort(cracks[:, 2])[late],
                        np.interp(breaks[late], steps_of_rows, travel), rtol=1e-9)
+
+
+def test_a_given_platen_speed_is_one_speed_unless_a_fast_factor_is_given_too(tmp_path):
+    # decks/small asks for fast_factor 4; a speed in m/s given on top of it keeps it, and a
+    # speed alone (its raw file without the factor) loads at that speed throughout
+    assert load_study(SMALL, ["loading.platen_speed_m_s=0.1"]).loading.fast_factor == 4
+    raw = SMALL.read_text().replace("  fast_factor: 4", "  platen_speed_m_s: 0.1  #")
+    path = tmp_path / "study.yaml"
+    path.write_text(raw)
+    study = load_study(path)
+    assert study.loading.platen_speed_m_s == 0.1 and study.loading.fast_factor == 1
+    render_deck(study, load_packing(study.specimen, Store(tmp_path / "runs").root), tmp_path)
+    deck = (tmp_path / "in.brazilian").read_text()
+    assert "fix             to_slow" not in deck and "*time*1.0e3" in deck
