@@ -112,7 +112,9 @@ predict:
       ensemble: 8
     loading:
       drop_fraction: 0.3
-    target:
+      fast_factor: 8           # two speeds (x8 to 0.7): at this estimate 8 packings peaked the
+      slow_from: 0.7           # same as at one speed, +0.07 +- 0.2 %, in a fifth of the steps
+    target:                    # (benchmarks/protocol.py --test direct_tension)
       tensile_strength_MPa: 3.12     # f_ctm = 0.9 f_ct,sp = 0.9 x 3.47
       source: "EN 1992-1-1 3.1.2(8): f_ctm = 0.9 f_ct,sp"
   flexure:
