@@ -163,8 +163,8 @@ def test_scene_rate_makes_stiffer_discs_the_same_problem(small_study, store):
                                                         rel=1e-9)      # v ~ sigma_c / sqrt(E_c)
     # measured: loads equal to 2.1e-4 (1.9e-4 at one speed; the strain left at 1e-4 still
     # shifts the contacts a little), so 5e-4; the peaks fall on the same sample, so the
-    # platens' displacements scale
-    # exactly, and the disc's own (read from where the contacts sit) as the loads do (5.6e-5)
+    # platens' displacements scale exactly, and the disc's own (read from where the contacts
+    # sit) as the loads do (5.6e-5)
     assert stiffer["peak_load_kN"] == pytest.approx(stiff["peak_load_kN"], rel=5e-4)
     assert stiffer["platen_displacement_mm"] == pytest.approx(
         stiff["platen_displacement_mm"] / 10, rel=1e-9)
