@@ -4,8 +4,9 @@
    the bond strengths and the displacement at peak about as strength / E_c. From the run at X0,
    sigma_c and tau_c are scaled by s and E_c by e in limited log steps on those laws, a strength
    bracket is bisected where the load stops following them, for up to jump.MAX_RUNS runs or
-   until both errors are below 5 %. Fixed parameters take their fixed values; the steps of the
-   rescaled parameters scale with them (relative steps kept).
+   until both errors are below 5 %. Only free parameters move (a parameter without a step, or
+   fixed, keeps its value); the steps of the rescaled parameters scale with them (relative
+   steps kept).
 2. Sweep the free parameters one at a time around the jump point; fit; solve for the estimate
    nearest the jump point in step units; run it (verification).
 3. While the verified errors exceed the tolerance and iterations remain: correct the fitted
@@ -113,12 +114,14 @@ def check_constraints(study: Study) -> None:
 
 
 def jump_point(study: Study, x0: dict, log_s: float, log_e: float) -> dict:
-    """X0 with the strengths scaled by s and E_c by e (fixed values held), projected onto the
-    constraints."""
+    """X0 with the strengths scaled by s and E_c by e, projected onto the constraints. Only a
+    free parameter moves: one without a step, or fixed, is what the study holds (a tau_c
+    without a step once left the quick study's jump 24 % above its value)."""
     new = dict(x0)
-    new["sigma_c"] *= math.exp(log_s)
-    new["tau_c"] *= math.exp(log_s)
-    new["E_c"] *= math.exp(log_e)
+    free = study.free()
+    for p, log_factor in (("sigma_c", log_s), ("tau_c", log_s), ("E_c", log_e)):
+        if p in free:
+            new[p] *= math.exp(log_factor)
     new.update(study.fixed)
     return _project(new, study, keep=("sigma_c", "E_c"))
 

@@ -216,9 +216,22 @@ def _fit_for(study, results: str | None):
             raise StudyError(study.path, "steps", f"no sweep table at {path}: run `pycal sweep "
                                                   f"{study.path}` first, or pass --results CSV")
     rows = read_results_csv(path)
+    members = path.parent / "members.csv"
+    if not results and members.exists():
+        # pycal's own sweep: each packing's runs too, so that a slope's se is that of the
+        # packings' own slopes (the same seeds at every point), as a calibration has it
+        by_point = {_point(r): r.get("members") for r in read_results_csv(members)}
+        rows = [{**r, "members": by_point.get(_point(r))} for r in rows]
+    # the rule calibrate applies to this design: the cheap design's three points leave R^2
+    # one degree of freedom, so its slopes count by |t| (fit.T_MIN), as in a calibration
     fit = fit_table(rows, study.initial.as_dict(), study.swept(),
-                    study.calibration.r2_threshold, source=str(path))
+                    study.calibration.r2_threshold, source=str(path),
+                    rule="t" if study.calibration.design == "cheap" else "r2")
     return fit, path
+
+
+def _point(row: dict) -> tuple:
+    return tuple(row[p] for p in PARAMETERS)
 
 
 def cmd_fit(args) -> int:

@@ -261,6 +261,23 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     assert (new["E_c"], new["kn_ks"], new["beta"]) == (5.0, 1.0, 1.0)
 
 
+def test_the_jump_moves_only_parameters_with_a_step(tmp_path):
+    """decks/quick steps E_c and sigma_c only: a jump point (strengths x 2, E_c x 0.5) doubles
+    sigma_c and halves E_c, and tau_c, which has no step, keeps its value to the bit; given a
+    step, tau_c doubles with sigma_c."""
+    from pycal.calibrate import jump_point
+
+    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    x = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 30.0, "tau_c": 45.0, "beta": 1.0}
+    new = jump_point(load_study(write_study(tmp_path, raw, "two")), x, math.log(2.0),
+                     math.log(0.5))
+    assert new == {**x, "E_c": 4.5, "sigma_c": 60.0}
+    raw["steps"] = {**raw["steps"], "tau_c": 5.0}
+    new = jump_point(load_study(write_study(tmp_path, raw, "three")), x, math.log(2.0),
+                     math.log(0.5))
+    assert new == pytest.approx({**x, "E_c": 4.5, "sigma_c": 60.0, "tau_c": 90.0}, rel=1e-15)
+
+
 @pytest.mark.parametrize(("fraction", "packings", "warned"),
                          [(0.75, 4, False), (6 / 8, 8, False), (5 / 8, 8, True),
                           (0.74, 100, True), (1.0, 1, False), (0.0, 1, True)])
@@ -340,9 +357,9 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
                              "--workers", "2", check=False).stdout.strip().splitlines()[-1])
     second = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 99.0, "b"), "--json",
                               "--workers", "2").stdout.strip().splitlines()[-1])
-    # the README's quick block (no predict:) prints E_c=6.167 and sigma_c=27.73
-    assert f"{first['estimate']['E_c']:.4g}" == "6.167"
-    assert f"{first['estimate']['sigma_c']:.4g}" == "27.73"
+    # the README's quick block (no predict:) prints E_c=5.907 and sigma_c=29.64
+    assert f"{first['estimate']['E_c']:.4g}" == "5.907"
+    assert f"{first['estimate']['sigma_c']:.4g}" == "29.64"
     assert second["estimate"] == first["estimate"] and second["runs"] == 0
     assert second["verified"]["members"] == first["verified"]["members"]
     pred = first["predictions"]["tension"]
@@ -384,13 +401,16 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 
 
 def _tiny_quick(tmp_path, folder: str):
-    """decks/quick with sigma_c alone free, the cheap design and no iteration: a whole
-    calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs,
-    loaded at 40 transit times, not 160 (a quarter of the steps: whether a run is quasi-static
-    does not matter to whether it is reproducible)."""
+    """decks/quick on 2 packings with sigma_c alone free, the cheap design and no iteration: a
+    whole calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs,
+    loaded at 40 transit times at one speed, not 160 at two (whether a run is quasi-static does
+    not matter to whether it is reproducible)."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    raw["specimen"]["ensemble"] = 2       # 2 packings as 4: the claim is the same, at half the runs
     raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
-    raw["loading"] = {**raw.get("loading", {}), "transit_times": 40.0}
+    # at one speed: four times faster until the switch, 40 transit times left 3 of the 5 sweep
+    # points not quasi-static, and the sweep could not be fitted
+    raw["loading"] = {**raw.get("loading", {}), "transit_times": 40.0, "fast_factor": 1.0}
     raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
     return write_study(tmp_path, raw, folder)
 

@@ -205,6 +205,40 @@ def test_cli_fit_and_optimize_without_lammps(tmp_path, store_root):
         assert "/estimates/" in json.loads(line)["outputs"]
 
 
+@pytest.mark.parametrize(("design", "kept"), [("cheap", False), ("paper", True)])
+def test_cli_fit_cuts_slopes_by_the_rule_of_the_study_s_design(tmp_path, design, kept):
+    """A cheap sweep (X0 +- one step) of ensemble means: the load rises with E_c on a perfect
+    line (R^2 1) by 0.05 kN/GPa, against means known to +-0.5 kN. Its slope's se from those
+    errors is sqrt(1 / sum w (x - xm)^2) = sqrt(0.25 / 8) = 0.177, t = 0.28: the cheap design's
+    rule (|t| >= 2, as calibrate applies it) cuts it, the paper's R^2 rule keeps it."""
+    base = {p: 1.0 for p in PARAMETERS} | {"E_c": 9.0, "sigma_c": 30.0, "tau_c": 45.0}
+    rows = [{**base, "E_c": e, "peak_load_kN": 10.0 + 0.05 * (e - 9.0),
+             "peak_displacement_mm": 0.2 - 0.01 * (e - 9.0)} for e in (7.0, 9.0, 11.0)]
+    rows += [{**base, "sigma_c": s, "peak_load_kN": 10.0 + 0.4 * (s - 30.0),
+              "peak_displacement_mm": 0.2 + 0.004 * (s - 30.0)} for s in (25.0, 35.0)]
+    results = tmp_path / "sweep.csv"
+    with open(results, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=[*PARAMETERS, "peak_load_kN", "peak_load_se_kN",
+                                           "peak_displacement_mm", "peak_displacement_se_mm"])
+        w.writeheader()
+        w.writerows({**r, "peak_load_se_kN": 0.5, "peak_displacement_se_mm": 0.001}
+                    for r in rows)
+    study = tmp_path / "study.yaml"
+    study.write_text(yaml.safe_dump({
+        "name": "rule", "initial": {k: base[k] for k in ("E_c", "kn_ks", "mu", "sigma_c",
+                                                         "tau_c")},
+        "steps": {"E_c": 2.0, "sigma_c": 5.0}, "calibration": {"design": design},
+        "target": {"peak_load_kN": 10.0, "peak_displacement_mm": 0.2}}))
+    proc = pycal("fit", study, "--results", results, "--json")
+    assert proc.returncode == 0, proc.stderr
+    fit = json.loads(proc.stdout.strip().splitlines()[-1])["coefficients"]
+    assert fit["peak_load_kN"]["E_c"] == (pytest.approx(0.05, rel=1e-9) if kept else 0.0)
+    # the others are past both rules (|t| 5.7 for the load on sigma_c, 28 for the
+    # displacements) and stay
+    assert fit["peak_load_kN"]["sigma_c"] == pytest.approx(0.4, rel=1e-9)
+    assert fit["peak_displacement_mm"]["E_c"] == pytest.approx(-0.01, rel=1e-9)
+
+
 @pytest.mark.parametrize("constraint, load, fault", [
     ("tau_c - sigma_c >= 500", 27.29, "infeasible"),
     ("tau_c - sigma_c >= 100", 90.0, "out of reach"),
