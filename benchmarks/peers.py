@@ -100,7 +100,7 @@ def drive_grainlearning(args) -> None:
     target = json.loads(args.target)
 
     def callback(calib):
-        points = [dict(zip(FREE, map(float, p))) for p in calib.system.param_data]
+        points = [dict(zip(FREE, map(float, p), strict=True)) for p in calib.system.param_data]
         rows = call_evaluate(points, args)
         # a point with no peak (none seen in the box) reads as zero load: far from the target
         calib.system.set_sim_data([np.array([[r[k] or 0.0] for k in KEYS]) for r in rows])
@@ -311,9 +311,9 @@ def main() -> None:
         table.append(s)
         print(json.dumps(s))
 
-    print(f"\n| tool | runs to 5 % | wall to 5 % (s) | runs to 2 % | wall to 2 % (s) | runs "
-          f"| wall (s) | end point E_c, sigma_c | its error, 4 packings | held out (8): load, "
-          f"displacement (% +- se) |")
+    print("\n| tool | runs to 5 % | wall to 5 % (s) | runs to 2 % | wall to 2 % (s) | runs "
+          "| wall (s) | end point E_c, sigma_c | its error, 4 packings | held out (8): load, "
+          "displacement (% +- se) |")
     print("|---|---:|---:|---:|---:|---:|---:|---|---:|---|")
     for s in table:
         h = s["held_out"]
