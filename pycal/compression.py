@@ -13,7 +13,9 @@ What a lab reads off it, at the maximum load before the specimen splits open (`p
 - `youngs_modulus_GPa`: the secant modulus at half the peak stress (ASTM C469 takes the chord to
   40 %; a bonded model has no seating to skip), stress over the specimen's own axial strain
   there, from a gauge between two bands of discs at y = +- GAUGE_AT H (away from the platens,
-  as an extensometer on the middle of a cylinder);
+  as an extensometer on the middle of a cylinder); void (with `poisson_ratio`) when more than
+  GAUGE_DAMAGE_SHARE of the gauge length's bonds broke before that point
+  (`gauge_damage_share`): then cracking, not elasticity, sets the reading;
 - `poisson_ratio`: the lateral gauge's strain (the sides of the middle third of the height) over
   the axial one at that same point;
 - `failure_mode` and `valid` (see `assess`).
@@ -58,6 +60,14 @@ SIDE_DEPTH_OVER_RMAX = 2.0    # lateral gauge: discs within 2 r_max of a side ..
 SIDE_HALF_HEIGHT_RATIO = 1 / 6  # ... in the middle third of the height
 BOX_MARGIN_OVER_HEIGHT = 1.0  # the box reaches H beyond the sides and the platens: fragments fly
 MODULUS_AT = 0.5              # the secant modulus and Poisson's ratio at half the peak stress
+# a gauge length (the axial bands and what lies between them) that lost more than this share
+# of its bonds before half the peak stress reads no elastic figures: E and nu of that packing
+# are void (its strength still counts). On 90 C35 rectangles of c35-joint's store, nu read at
+# half the peak rose over nu at a quarter by +0.002 up to 0.5 % of the gauge length's bonds
+# broken, +0.027 at 1-2 %, +0.067 at 2-4 % and +0.22 beyond (E fell 0.1, 1.2, 2.6 and 4.5 %):
+# past 2 % the reading drifts by more than a packing's own scatter of nu (about 0.02-0.03),
+# since cracking, not elasticity, sets it (docs/measurements.md "The compression gauge")
+GAUGE_DAMAGE_SHARE = 0.02
 # once the lateral gauge reads more than SPLIT_POISSON times the axial one (an intact solid stays
 # below 0.5) the middle of the specimen has split open; what carries load after that is columns
 # between the platens, which in 2D can load on far past the split: 19 of 47 runs of the moment
@@ -210,6 +220,32 @@ def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT
             "poisson_ratio": float(lateral / axial)}
 
 
+def gauge_damage_share(curve: np.ndarray, cracks: np.ndarray, packing: Packing,
+                       at: float = MODULUS_AT, peak: int | None = None) -> float | None:
+    """The share of the gauge length's bonds (midpoints between the outer edges of the two
+    axial bands) broken before the curve first reaches `at` of its peak load (cracks' y about
+    the specimen's centre, their displacement the platens'). None when the curve never gets
+    there."""
+    peak = int(np.argmax(curve[:, 1])) if peak is None else peak
+    above = np.flatnonzero(curve[: peak + 1, 1] >= at * curve[peak, 1])
+    if not len(above):
+        return None
+    context = gauge_context(packing)
+    centre = 0.5 * (packing.platen_top_m + packing.platen_bottom_m)
+    lo_mm = (context["gauge_bot_lo_m"] - centre) * 1e3
+    hi_mm = (context["gauge_top_hi_m"] - centre) * 1e3
+    y = packing.x_m[:, 1]
+    mid_mm = (0.5 * (y[packing.bonds[:, 0]] + y[packing.bonds[:, 1]]) - centre) * 1e3
+    in_gauge = int(np.sum((mid_mm >= lo_mm) & (mid_mm <= hi_mm)))
+    if not in_gauge:
+        return None
+    broken = 0
+    if len(cracks):
+        early = cracks[:, 2] <= curve[int(above[0]), 0]
+        broken = int(np.sum(early & (cracks[:, 1] >= lo_mm) & (cracks[:, 1] <= hi_mm)))
+    return broken / in_gauge
+
+
 def assess(curve: np.ndarray, cracks: np.ndarray, height_mm: float, status: str,
            quasi_static: bool | None, rules: Rules = RULES) -> dict:
     """A valid compression test: a maximum after the first samples, quasi-static loading, and
@@ -252,11 +288,15 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
         return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
     peak = peak_index(curve, split_from_mm(study))
     steady = steadiness(curve, peak)
+    elastic = elastic_figures(curve, section_m2, peak=peak)
+    damage = gauge_damage_share(curve, cracks, packing, peak=peak)
+    if damage is not None and damage > GAUGE_DAMAGE_SHARE:
+        elastic = {"youngs_modulus_GPa": None, "poisson_ratio": None}
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
         "peak_stress_MPa": float(curve[peak, 1] * 1e3 / section_m2 / 1e6),
         "axial_strain_at_peak": float(curve[peak, 0] * 1e-3 / height_m),
-        **elastic_figures(curve, section_m2, peak=peak), **steady,
+        **elastic, "gauge_damage_share": damage, **steady,
         "specimen_width_mm": width * 1e3, "specimen_height_mm": height_m * 1e3,
         **assess(curve, cracks, height_m * 1e3, status, steady["quasi_static"]),
     }

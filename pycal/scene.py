@@ -24,7 +24,8 @@ class Scene:
     curve_columns: tuple           # curve.csv's columns
     read_result: Callable          # (curve, cracks, study, packing, status) -> result keys
     quantities: tuple              # result keys an ensemble averages (and a target may name)
-    constants: dict                # the module constants that shape its deck (in the run key)
+    constants: dict                # the module constants that shape its deck or its reading
+                                   # (in the run key)
     templates: tuple               # the templates its deck is rendered from (in the run key)
     # (curve, study) -> True when the run ended at a failure other than the load's drop (a
     # compression specimen that split open); None: the drop is the only one
@@ -57,7 +58,7 @@ COMPRESSION = Scene(
         "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_HEIGHT",
         "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX", "SPLIT_POISSON",
-        "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")},
+        "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT", "GAUGE_DAMAGE_SHARE")},
     templates=(compression.TEMPLATE, *SHARED_TEMPLATES),
     failed_early=compression.split_open)
 TENSION = Scene(

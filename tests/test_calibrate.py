@@ -75,17 +75,19 @@ def test_twin_experiment_recovers_the_target(tmp_path, store):
 
 @pytest.mark.slow
 def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
-    """At a tolerance of 0.5 % the first estimate is not good enough: the secant iterations
-    must then find a better point, and the history must show it (errors recomputed)."""
+    """At a tolerance of 0.2 % the first estimate is not good enough (0.41 % off on this one
+    packing, the target's own; 0.5 % held before the jump kept the stepless tau_c at its 300):
+    the secant iterations must then find a better point, and the history must show it (errors
+    recomputed)."""
     target = _single_truth(store)
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="iterate",
-                       calibration={"tolerance_percent": 0.5, "iterations": 4})
+                       calibration={"tolerance_percent": 0.2, "iterations": 4})
     cal = Calibration(load_study(path), store, workers=2, progress=False)
     summary = cal.run()
     estimate = next(s for s in cal.lab.history if s.kind == "estimate")
     first = max(_error_percent(estimate.result, target).values())
     later = [s for s in cal.lab.history if s.kind in ("secant", "resweep")]
-    assert first > 0.5 and later, "the first estimate was already within 0.5 %"
+    assert first > 0.2 and later, "the first estimate was already within 0.2 %"
     best = max(_error_percent(cal.best().result, target).values())
     assert best < first and cal.best().kind in ("secant", "resweep")
     assert summary["iterations"] >= 1

@@ -17,7 +17,7 @@ import pytest
 from pycal import compression, mapping
 from pycal.ensemble import run_ensemble
 from pycal.run import run_study
-from pycal.specimen import load_packing
+from pycal.specimen import Packing, load_packing
 from pycal.study import Microparameters, load_study
 
 from .conftest import ROOT
@@ -218,6 +218,52 @@ def test_the_secant_modulus_and_poisson_ratio_are_read_at_half_the_peak():
     e32 = 0.032 + 2e-5 * 32**2
     assert later["poisson_ratio"] == pytest.approx((0.2 * strain[30] + 0.5 * (e32 - strain[30]))
                                                    / e32)
+
+
+def _grid_rectangle() -> Packing:
+    """10 x 50 discs of radius 1 mm on a 2 mm square grid (x -9..9, y -49..49 mm), each bonded
+    to its neighbours: a 20 x 100 mm rectangle."""
+    xs, ys = np.meshgrid(np.arange(-9.0, 10.0, 2.0), np.arange(-49.0, 50.0, 2.0))
+    x = np.column_stack([xs.ravel(), ys.ravel()]) * 1e-3
+    index = np.arange(x.shape[0]).reshape(ys.shape)        # [row, column]
+    bonds = np.vstack([np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()]),
+                       np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])])
+    return Packing(x_m=x, r_m=np.full(x.shape[0], 1e-3), bonds=bonds, disc_radius_m=0.0,
+                   thickness_m=0.02, porosity_target=0.2, removed_floaters=0,
+                   width_m=0.02, height_m=0.1)
+
+
+@pytest.mark.parametrize(("early_breaks", "void"), [(10, False), (11, True)])
+def test_a_gauge_length_that_lost_over_2_percent_of_its_bonds_by_half_the_peak_reads_no_modulus(
+        study, early_breaks, void):
+    """The grid rectangle (H 100 mm): its gauge length reaches the outer edges of the bands at
+    y = +- H / 4, +- 1.5 r_max: |y| <= 26.5 mm. The bonds whose midpoints lie there, counted on
+    the grid: vertical ones at y = -26..26 (27 a column, 270) and horizontal ones at y = -25..25
+    (26 rows of 9, 234): 504, so 2 % is 10.08. A linear curve reaches half its 100 kN peak at
+    0.5 mm; breaks in the gauge length before then count, those after it or near a platen do
+    not. 10 early breaks (1.98 %) keep E and nu; 11 (2.18 %) void them, the strength kept (one
+    bond of 504 is 0.2 % of share: the threshold is pinned to within that)."""
+    packing = _grid_rectangle()
+    n = 101
+    k = np.arange(n, dtype=float)
+    curve = np.zeros((n, 7))
+    curve[:, 0] = 0.01 * k                                   # platens' travel, mm
+    curve[:, 1] = np.where(k <= 100, k, 0.0)                 # load, kN: the peak at sample 100
+    curve[:, 2] = curve[:, 3] = curve[:, 1]                  # both platens carry it
+    curve[:, 5] = 1e-5 * k                                   # axial strain
+    curve[:, 6] = 0.2 * curve[:, 5]                          # lateral strain
+    early = [(0.0, -26.0 + 5.0 * i, 0.45, 0) for i in range(early_breaks)]
+    ignored = [(0.0, 0.0, 0.51, 0), (0.0, 27.5, 0.1, 0), (0.0, -40.0, 0.2, 1)]
+    cracks = np.array(early + ignored)
+    out = compression.read_result(curve, cracks, study, packing, "ok")
+    assert out["gauge_damage_share"] == pytest.approx(early_breaks / 504, rel=1e-12)
+    assert out["peak_stress_MPa"] == pytest.approx(100e3 / (0.02 * 0.02) / 1e6)
+    if void:
+        assert out["youngs_modulus_GPa"] is None and out["poisson_ratio"] is None
+    else:
+        # half the peak at sample 50: 50 kN over 20 x 20 mm at strain 5e-4
+        assert out["youngs_modulus_GPa"] == pytest.approx(50e3 / 4e-4 / 5e-4 / 1e9)
+        assert out["poisson_ratio"] == pytest.approx(0.2)
 
 
 def test_a_drop_before_a_quarter_of_the_expected_travel_does_not_end_the_run(study, store):
