@@ -6,7 +6,7 @@ the packings whose gauge the rule voided (compression.GAUGE_DAMAGE_SHARE), and t
 steps per run.
 
     PYCAL_RUNS=/tmp/size .venv/bin/python benchmarks/compression_size.py [--workers 2]
-        [--packings 8] [--estimate E_c=39.2,kn_ks=1.744,...]
+        [--packings 8] [--estimate E_c=40.413,kn_ks=2.1248,...]
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ from pycal.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 JOINT = ROOT / "decks" / "c35-joint" / "study.yaml"
-ESTIMATE = {"E_c": 39.2, "kn_ks": 1.744, "mu": 1.24, "sigma_c": 7.545, "tau_c": 56.7,
-            "beta": 0.1}
+ESTIMATE = {"E_c": 40.413, "kn_ks": 2.1248, "mu": 1.24, "sigma_c": 8.122, "tau_c": 56.701,
+            "beta": 0.1}         # c35-joint's estimate with the gauge rule (docs/tutorial.md)
 SIZES = {"50 x 100 mm": (50.0, 100.0), "100 x 200 mm": (100.0, 200.0)}
 QUANTITIES = ("peak_stress_MPa", "youngs_modulus_GPa", "poisson_ratio")
 

@@ -27,6 +27,7 @@ from pycal.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 ESTIMATE = {"E_c": 2.503, "mu": 1.24, "sigma_c": 10.36, "tau_c": 110.4}
+# c35-joint's estimate before the gauge rule: the rectangle scenes' protocol tables stand on it
 JOINT_ESTIMATE = {"E_c": 39.2, "kn_ks": 1.744, "mu": 1.24, "sigma_c": 7.545, "tau_c": 56.7,
                   "beta": 0.1}
 # a rectangle scene at its own quasi-static rate (transit times as the scene sets them)

@@ -36,9 +36,13 @@ def _peak_text(result: dict) -> str:
                 f"{_num(result['youngs_modulus_GPa'])} GPa, crack at y = "
                 f"{_num(result['crack_y_mm'])} mm")
     if result.get("scene") == "compression" or result.get("peak_stress_MPa") is not None:
+        damage = result.get("gauge_damage_share")
+        cracked = (f" (its gauge length had lost {damage:.1%} of its bonds by half the peak: no "
+                   "elastic reading)" if result.get("youngs_modulus_GPa") is None
+                   and damage is not None else "")
         return (f"UCS {_num(result['peak_stress_MPa'])} MPa at axial strain "
                 f"{_num(result['axial_strain_at_peak'])}, E {_num(result['youngs_modulus_GPa'])}"
-                f" GPa, Poisson's ratio {_num(result['poisson_ratio'])}")
+                f" GPa, Poisson's ratio {_num(result['poisson_ratio'])}{cracked}")
     return f"peak {result['peak_load_kN']:.4g} kN at {result['peak_displacement_mm']:.4g} mm"
 
 

@@ -4,7 +4,8 @@
 # moment factor beta free. Not a calibration to use: it measures whether any set of this
 # model's microparameters matches all three tests at once, and how close the nearest one comes.
 #
-# X0 is c35-joint's estimate (its verified fit on two tests); the steps are c35-joint's, beta's
+# X0 is c35-joint's estimate before the gauge rule (its verified fit on two tests then; the rule
+# moved it to E_c 40.41, kn_ks 2.125, sigma_c 8.122); the steps are c35-joint's, beta's
 # 0.04 (0.06-0.14, within the range docs/model.md's map measured), and the misfit is the relative
 # one over all six target quantities.
 name: c35-compromise
