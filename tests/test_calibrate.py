@@ -119,7 +119,10 @@ def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_pa
               "peak_displacement_sd_mm": truth["peak_displacement_se_mm"]}
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="ensemble",
                        specimen={"ensemble": 4},
-                       initial={"kn_ks": TRUTH["kn_ks"], "tau_c": 300.0})
+                       # the parameters without a step at the truth's values: the jump keeps
+                       # them where the study puts them (at tau_c 300 this twin took 88 s,
+                       # not 45, to reach the same claims)
+                       initial={"kn_ks": TRUTH["kn_ks"], "tau_c": TRUTH["tau_c"]})
     summary = Calibration(load_study(path), store, workers=2, progress=False).run()
     assert summary["converged"]
     for p in ("E_c", "sigma_c"):
@@ -314,6 +317,9 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     (half the steps), and the intervals stand on it: the last fit is centred on the verified
     point, its steps are half the sweep's, and the intervals are centred on the estimate."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    # 2 packings, not the quick study's 4: the claim is where the last sweep is centred and how
+    # wide its steps are, which the packings do not change (at 4 it took 76 s in the suite)
+    raw["specimen"]["ensemble"] = 2
     raw["calibration"] = {**raw.get("calibration", {}), "local_slopes": True, "iterations": 0}
     path = tmp_path / "local" / "study.yaml"
     path.parent.mkdir()
