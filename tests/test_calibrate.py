@@ -316,10 +316,9 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     """calibration.local_slopes: after the estimate, one more sweep round the estimate itself
     (half the steps), and the intervals stand on it: the last fit is centred on the verified
     point, its steps are half the sweep's, and the intervals are centred on the estimate."""
-    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     # 2 packings, not the quick study's 4: the claim is where the last sweep is centred and how
     # wide its steps are, which the packings do not change (at 4 it took 76 s in the suite)
-    raw["specimen"]["ensemble"] = 2
+    raw = _quick_on_two()
     raw["calibration"] = {**raw.get("calibration", {}), "local_slopes": True, "iterations": 0}
     path = tmp_path / "local" / "study.yaml"
     path.parent.mkdir()
@@ -340,9 +339,17 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     assert first_centre != last_centre
 
 
-def _predicting_quick(tmp_path, target_MPa: float, folder: str):
-    """decks/quick with a direct tension prediction of the small rectangle (3 packings)."""
+def _quick_on_two() -> dict:
+    """decks/quick on 2 packings (the tests below claim what the packings do not change)."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
+    raw["specimen"]["ensemble"] = 2
+    return raw
+
+
+def _predicting_quick(tmp_path, target_MPa: float, folder: str):
+    """decks/quick on 2 packings with a direct tension prediction of the small rectangle (3
+    packings)."""
+    raw = _quick_on_two()
     tension = yaml.safe_load((SMALL.parent.parent / "small-tension" / "study.yaml").read_text())
     raw["predict"] = {"tension": {
         "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 3},
@@ -353,21 +360,23 @@ def _predicting_quick(tmp_path, target_MPa: float, folder: str):
 
 @pytest.mark.slow
 def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_path, store_root):
-    """decks/quick with a direct tension prediction: the estimate is the README's (the study
-    without predict:), a second calibration with another prediction target starts no LAMMPS run
+    """decks/quick with a direct tension prediction: the estimate is the one of the study
+    without predict:, a second calibration with another prediction target starts no LAMMPS run
     and ends at the same estimate, and the prediction's figures are recomputed here from its
     runs' result files, the steps and the summary's covariance (t from scipy)."""
     from scipy import stats
 
     from pycal.ensemble import run_ensembles
 
+    # the study without predict: first (its report folder is the one the others write to)
+    alone = json.loads(pycal("calibrate", write_study(tmp_path, _quick_on_two(), "alone"),
+                             "--json", "--workers", "2", check=False
+                             ).stdout.strip().splitlines()[-1])
     first = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 12.0, "a"), "--json",
                              "--workers", "2", check=False).stdout.strip().splitlines()[-1])
     second = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 99.0, "b"), "--json",
                               "--workers", "2").stdout.strip().splitlines()[-1])
-    # the README's quick block (no predict:) prints E_c=5.907 and sigma_c=29.64
-    assert f"{first['estimate']['E_c']:.4g}" == "5.907"
-    assert f"{first['estimate']['sigma_c']:.4g}" == "29.64"
+    assert first["estimate"] == alone["estimate"]
     assert second["estimate"] == first["estimate"] and second["runs"] == 0
     assert second["verified"]["members"] == first["verified"]["members"]
     pred = first["predictions"]["tension"]
@@ -409,16 +418,18 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 
 
 def _tiny_quick(tmp_path, folder: str):
-    """decks/quick on 2 packings with sigma_c alone free, the cheap design and no iteration: a
-    whole calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs,
-    loaded at 40 transit times at one speed, not 160 at two (whether a run is quasi-static does
-    not matter to whether it is reproducible)."""
-    raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
-    raw["specimen"]["ensemble"] = 2       # 2 packings as 4: the claim is the same, at half the runs
+    """decks/quick on 2 packings and bare jaws with sigma_c alone free, the cheap design and no
+    iteration: a whole calibration (jump, sweep, estimate, verification, hold-out) in about 15
+    small-disc runs, loaded at 40 transit times at one speed, not 160 at two (whether a run is
+    quasi-static does not matter to whether it is reproducible)."""
+    raw = _quick_on_two()
     raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
     # at one speed: four times faster until the switch, 40 transit times left 3 of the 5 sweep
     # points not quasi-static, and the sweep could not be fitted
-    raw["loading"] = {**raw.get("loading", {}), "transit_times": 40.0, "fast_factor": 1.0}
+    # bare jaws, not the quick study's strips: a third less time a run (reproducibility does not
+    # depend on the bearings)
+    loading = {k: v for k, v in raw["loading"].items() if k != "strip"}
+    raw["loading"] = {**loading, "platens": "jaws", "transit_times": 40.0, "fast_factor": 1.0}
     raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
     return write_study(tmp_path, raw, folder)
 
