@@ -211,6 +211,11 @@ def run_pycal(folder: Path, target_lists: dict, workers: int, log: Path) -> None
             f.write(json.dumps({"tool": "pycal", "t": own_stop[0], "own_stop": True}) + "\n")
 
 
+def on_the_four(row: dict) -> bool:
+    """A point judged on the 4 packings every tool fits (a peer's row names no seeds)."""
+    return row.get("seeds") in (None, list(range(1, PACKINGS + 1)))
+
+
 def summarise(tool: str, rows: list[dict], start: float, target: dict) -> dict:
     """Runs and wall to 5 % and to 2 %: all the runs of every batch (one call that ran its
     points in one pool) up to the end of the batch that held the first point whose 4-packing
@@ -224,8 +229,7 @@ def summarise(tool: str, rows: list[dict], start: float, target: dict) -> dict:
     runs = 0
     for batch in batches.values():
         runs += sum(r["runs"] for r in batch)
-        errs = [errors(r, target) for r in batch
-                if r.get("seeds") in (None, list(range(1, PACKINGS + 1)))]
+        errs = [errors(r, target) for r in batch if on_the_four(r)]
         for tol in (5, 2):
             if any(e is not None and e <= tol for e in errs) and f"runs_{tol}" not in out:
                 out[f"runs_{tol}"] = runs
@@ -235,9 +239,7 @@ def summarise(tool: str, rows: list[dict], start: float, target: dict) -> dict:
     if stop:
         out["own_stop_s"] = stop[0]["t"] - start
         out["own_stop_runs"] = sum(r["runs"] for r in searched if r["t"] <= stop[0]["t"])
-    scored = [(errors(r, target), r) for r in searched
-              if r.get("seeds") in (None, list(range(1, PACKINGS + 1)))
-              and errors(r, target) is not None]
+    scored = [(e, r) for r in searched if on_the_four(r) and (e := errors(r, target)) is not None]
     out["best_error"], best = min(scored, key=lambda e: e[0])
     out["end"] = best["x"]
     return out

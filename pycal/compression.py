@@ -198,6 +198,13 @@ def peak_index(curve: np.ndarray, from_mm: float = 0.0) -> int:
     return int(np.argmax(curve[: (len(curve) - 1 if end is None else end) + 1, 1]))
 
 
+def first_reaching(curve: np.ndarray, at: float, peak: int) -> int | None:
+    """The first sample whose load reaches `at` of the load at sample `peak` (None if none
+    before it)."""
+    above = np.flatnonzero(curve[: peak + 1, 1] >= at * curve[peak, 1])
+    return int(above[0]) if len(above) else None
+
+
 def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT,
                     peak: int | None = None) -> dict:
     """The secant modulus (GPa) and Poisson's ratio where the rising curve first reaches `at`
@@ -205,10 +212,9 @@ def elastic_figures(curve: np.ndarray, section_m2: float, at: float = MODULUS_AT
     (curve columns as CURVE_COLUMNS)."""
     peak = int(np.argmax(curve[:, 1])) if peak is None else peak
     level = at * curve[peak, 1]
-    above = np.flatnonzero(curve[: peak + 1, 1] >= level)
-    if not len(above) or above[0] == 0:
+    k = first_reaching(curve, at, peak)
+    if not k:           # never there, or already at the first sample: nothing to interpolate
         return {"youngs_modulus_GPa": None, "poisson_ratio": None}
-    k = int(above[0])
     f0, f1 = curve[k - 1, 1], curve[k, 1]
     w = (level - f0) / (f1 - f0) if f1 > f0 else 1.0
     axial = curve[k - 1, 5] + w * (curve[k, 5] - curve[k - 1, 5])
@@ -227,8 +233,8 @@ def gauge_damage_share(curve: np.ndarray, cracks: np.ndarray, packing: Packing,
     the specimen's centre, their displacement the platens'). None when the curve never gets
     there."""
     peak = int(np.argmax(curve[:, 1])) if peak is None else peak
-    above = np.flatnonzero(curve[: peak + 1, 1] >= at * curve[peak, 1])
-    if not len(above):
+    k = first_reaching(curve, at, peak)
+    if k is None:
         return None
     context = gauge_context(packing)
     centre = 0.5 * (packing.platen_top_m + packing.platen_bottom_m)
@@ -241,7 +247,7 @@ def gauge_damage_share(curve: np.ndarray, cracks: np.ndarray, packing: Packing,
         return None
     broken = 0
     if len(cracks):
-        early = cracks[:, 2] <= curve[int(above[0]), 0]
+        early = cracks[:, 2] <= curve[k, 0]
         broken = int(np.sum(early & (cracks[:, 1] >= lo_mm) & (cracks[:, 1] <= hi_mm)))
     return broken / in_gauge
 
