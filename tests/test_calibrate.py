@@ -8,7 +8,6 @@ import math
 import os
 import subprocess
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,6 @@ import pytest
 import yaml
 
 from pycal.calibrate import Calibration
-from pycal.ensemble import run_ensemble
 from pycal.lab import validity_warning
 from pycal.run import run_study
 from pycal.store import Store
@@ -101,51 +99,6 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
         best_before = min(before, key=lambda h: max(_error_percent(h.result, target).values()))
         for p in ("E_c", "sigma_c"):
             assert abs(s.x[p] - best_before.x[p]) <= steps[p] * (1 + 1e-9), (p, s.x, best_before.x)
-
-
-@pytest.mark.slow
-def test_ensemble_twin_recovers_known_strengths_with_a_consistent_holdout(tmp_path, store):
-    """The target is the mean of packings 11-14 at known parameters; the calibration runs on
-    packings 1-4 and holds out 5-8. The known E_c and sigma_c must lie in their 95 %
-    intervals, and the held-out mean must agree with the target within two combined
-    standard errors (recomputed here from the members' own result files)."""
-    study = load_study(SMALL).with_microparameters(**TRUTH)
-    truth = run_ensemble(replace(study, specimen=replace(study.specimen, seed=11, ensemble=4)),
-                         store, workers=2, progress=False)
-    assert truth["status"] == "ok"
-    target = {"peak_load_kN": truth["peak_load_kN"],
-              "peak_displacement_mm": truth["peak_displacement_mm"],
-              "peak_load_sd_kN": truth["peak_load_se_kN"],
-              "peak_displacement_sd_mm": truth["peak_displacement_se_mm"]}
-    path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="ensemble",
-                       specimen={"ensemble": 4},
-                       # the parameters without a step at the truth's values: the jump keeps
-                       # them where the study puts them (at tau_c 300 this twin took 88 s,
-                       # not 45, to reach the same claims)
-                       initial={"kn_ks": TRUTH["kn_ks"], "tau_c": TRUTH["tau_c"]})
-    summary = Calibration(load_study(path), store, workers=2, progress=False).run()
-    assert summary["converged"]
-    for p in ("E_c", "sigma_c"):
-        low, high = summary["interval"][p]
-        assert summary["identified"][p] and low <= TRUTH[p] <= high, (p, low, high)
-    hold = summary["holdout"]
-    assert hold["seeds"] == [5, 6, 7, 8]
-    loads = [json.loads((Path(m["run_dir"]) / "result.json").read_text())["peak_load_kN"]
-             for m in run_ensemble(replace(load_study(path).with_microparameters(
-                 **summary["estimate"]), specimen=replace(load_study(path).specimen, seed=5)),
-                 store, progress=False)["members"]]
-    assert np.mean(loads) == hold["peak_load_kN"]
-    se = np.std(loads, ddof=1) / 2
-    assert abs(np.mean(loads) - target["peak_load_kN"]) <= 2 * np.hypot(
-        se, target["peak_load_sd_kN"])
-    assert hold["consistent"] is True
-    # the initial stiffness as a third target: K ~ E_c before bonds break, so its E_c slope is
-    # K / E_c (measured 0.87 of it at decks/small's two speeds, 0.92 at one: the 10-50 % window
-    # already holds a few breaks, and is read in the fast phase, whose inertia adds); it pins E_c
-    stiff = summary["with_stiffness"]
-    ratio = stiff["slopes"]["E_c"] * summary["estimate"]["E_c"] / stiff["target_kN_per_mm"]
-    assert abs(ratio - 1) < 0.15 and stiff["identified"]["E_c"]
-    assert min(stiff["singular_values"]) > min(summary["singular_values"])
 
 
 @pytest.mark.slow

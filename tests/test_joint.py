@@ -294,9 +294,11 @@ COMPLIANT = _mutated(lambda r: (
              calibration={"compliance": "fit", "design": "cheap", "iterations": 1}),
     r["tests"]["split"]["specimen"].update(ensemble=2),
     r["tests"]["split"]["target"].update(peak_displacement_mm=0.5, displacement="platens"),
-    # the small rectangle rings at 160 transit times on one of two packings near E_c 11
+    # the rectangle at 80 transit times, as the suite's twins: what is tested is C's arithmetic
+    # on the curves, which a press that rings (at 160 one of two packings did, near E_c 11)
+    # does not change; at 320 this test took 117 s in the suite, at 80 35 s alone
     r["tests"]["press"].update(specimen={**RECT["specimen"], "ensemble": 2},
-                               loading={"transit_times": 320},
+                               loading={"transit_times": 80},
                                target={"youngs_modulus_GPa": 10.0})))
 
 BAD_FIT = {

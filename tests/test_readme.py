@@ -7,13 +7,17 @@ The long C35 figures stay with `benchmarks/readme_figures.py`."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from .conftest import ROOT
 
@@ -88,18 +92,44 @@ def test_the_readme_has_marked_examples():
         assert word in commands, word
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("steps", [s for _, s in BLOCKS], ids=[n for n, _ in BLOCKS])
-def test_readme_example_prints_what_the_readme_shows(steps, tmp_path):
-    # a fresh store, as a newcomer's checkout has: run counts and "(stored)" depend on it
-    env = {**os.environ, "PYCAL_RUNS": str(tmp_path / "runs")}
-    for command, expected in steps:
+def _printed(steps, store: Path) -> list[list[str]]:
+    """What each command of a block prints, run from the checkout on `store`."""
+    env = {**os.environ, "PYCAL_RUNS": str(store)}
+    out = []
+    for command, _ in steps:
         argv = shlex.split(command)
         assert argv[0] == "pycal", command
         proc = subprocess.run([sys.executable, "-m", "pycal.cli", *argv[1:]], cwd=ROOT,
                               capture_output=True, text=True, env=env, timeout=900)
-        printed = (proc.stdout + proc.stderr).splitlines()
-        got, shown = [_mask(x) for x in printed], [_mask(x) for x in expected]
+        out.append((proc.stdout + proc.stderr).splitlines())
+    return out
+
+
+# the blocks on decks/quick, in the order a newcomer reads them (the README's, then the
+# tutorial's), share one fresh store: the tutorial's `pycal run decks/quick` then reads the
+# README's runs, and the quick study's twin test below reads the README's calibration
+QUICK = [name for name, _ in BLOCKS if name.endswith("pycal run decks/quick")]
+
+
+@pytest.fixture(scope="module")
+def quick_tour(tmp_path_factory) -> dict:
+    """The quick blocks run once, in order, on one fresh store: name -> printed lines; and
+    "store": that store."""
+    store = tmp_path_factory.mktemp("quick-tour")
+    steps = dict(BLOCKS)
+    return {"store": store, **{name: _printed(steps[name], store) for name in QUICK}}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n, _ in BLOCKS], ids=[n for n, _ in BLOCKS])
+def test_readme_example_prints_what_the_readme_shows(name, tmp_path, request):
+    # a fresh store, as a newcomer's checkout has: run counts and "(stored)" depend on it (the
+    # quick blocks share one, in reading order)
+    steps = dict(BLOCKS)[name]
+    printed = (request.getfixturevalue("quick_tour")[name] if name in QUICK
+               else _printed(steps, tmp_path / "runs"))
+    for (command, expected), lines in zip(steps, printed, strict=True):
+        got, shown = [_mask(x) for x in lines], [_mask(x) for x in expected]
         assert len(got) == len(shown) and all(
             _same_line(g, e) for g, e in zip(got, shown, strict=True)), (command, got, shown)
 
@@ -109,3 +139,53 @@ def test_a_line_matches_only_within_one_unit_of_the_last_digit():
     assert not _same_line("sigma_c=27.71 [-44.90, 100.3]", "sigma_c=27.71 [-44.88, 100.3]")
     assert not _same_line("sigma_c=27.71 [-44.9, 100.3]", "sigma_c=27.71 [-44.88, 100.3]")
     assert not _same_line("sigma_c=27.71 (-44.89, 100.3)", "sigma_c=27.71 [-44.88, 100.3]")
+
+
+# the quick study's truth (decks/quick/study.yaml: its target is packings 9-12 at it)
+QUICK_TRUTH = {"E_c": 8.0, "sigma_c": 27.0}
+
+
+@pytest.mark.slow
+def test_the_quick_study_is_an_ensemble_twin_whose_intervals_hold_its_truth(quick_tour):
+    """decks/quick's target is the mean of packings 9-12 at a known truth; its calibration (the
+    README's, read from the tour's store: no run again) runs on packings 1-4 and holds out
+    5-8. The truth's E_c and sigma_c must lie in their 95 % intervals, which stay positive,
+    and the held-out mean, recomputed from the members' own result files, must agree with the
+    target within two combined standard errors."""
+    deck = ROOT / "decks" / "quick" / "study.yaml"
+    env = {**os.environ, "PYCAL_RUNS": str(quick_tour["store"])}
+
+    def pycal_json(*args):
+        proc = subprocess.run([sys.executable, "-m", "pycal.cli", *args, "--json"], cwd=ROOT,
+                              capture_output=True, text=True, env=env, timeout=900)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout.strip().splitlines()[-1])
+
+    # the deck's target is what the truth gives on packings 9-12 (printed to 4 digits there)
+    truth = pycal_json("run", str(deck), "--set", "specimen.seed=9",
+                       *(f"--set={p}={v}" for p, v in QUICK_TRUTH.items()))
+    target = yaml.safe_load(deck.read_text())["target"]
+    for q in ("peak_load_kN", "peak_displacement_mm"):
+        assert [m[q] for m in truth["members"]] == pytest.approx(target[q], rel=5e-4), q
+    out = pycal_json("calibrate", str(deck))
+    assert out["runs"] == 0          # the README's calibration, stored
+    for p, value in QUICK_TRUTH.items():
+        low, high = out["interval"][p]
+        assert out["identified"][p] and 0 < low <= value <= high, (p, low, high)
+    hold = out["holdout"]
+    assert hold["seeds"] == [5, 6, 7, 8]
+    results = [json.loads((Path(m["run_dir"]) / "result.json").read_text())
+               for m in hold["members"]]
+    loads = [r["peak_load_kN"] for r in results]
+    assert np.mean(loads) == hold["peak_load_kN"]
+    se = np.std(loads, ddof=1) / 2
+    target_se = np.std(target["peak_load_kN"], ddof=1) / 2
+    assert abs(np.mean(loads) - np.mean(target["peak_load_kN"])) <= 2 * np.hypot(se, target_se)
+    # the initial stiffness as a third target: K ~ E_c before bonds break, so its E_c slope is
+    # K / E_c; measured 0.990 of it here (the 10-50 % window's first breaks and the fast phase's
+    # inertia move it: 0.87 on decks/small's 4-packing twin on bare jaws), so 3 % holds it; it
+    # pins E_c, and the weakest direction gains
+    stiff = out["with_stiffness"]
+    ratio = stiff["slopes"]["E_c"] * out["estimate"]["E_c"] / stiff["target_kN_per_mm"]
+    assert abs(ratio - 1) < 0.03 and stiff["identified"]["E_c"], ratio
+    assert min(stiff["singular_values"]) > min(out["singular_values"])
