@@ -14,8 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog, minimize
-from scipy.stats import t as student_t
 
 from .study import PARAMETERS, Constraint, StudyError
 
@@ -77,6 +75,8 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
           source: str = "study", anchor: dict | None = None) -> Estimate:
     """The estimate nearest `anchor` (default X0; in step units) among the minimisers of the
     misfit within X0 +- 2 dX."""
+    from scipy.optimize import linprog, minimize
+
     base = {p: fixed.get(p, x0[p]) for p in PARAMETERS}
     k = len(free)
     if k == 0:
@@ -183,6 +183,10 @@ def q95(dof: float) -> float:
     """The two-sided 95 % quantile of Student's t with `dof` degrees of freedom, the normal's
     Z95 when the se is known (dof infinite). An se measured on n packings has n - 1: with 4,
     the mean lies within 1.96 se only 86 % of the time, within 3.18 se 95 %."""
+    # scipy imported where it is used, here and below: scipy.stats alone took 0.7 s of every
+    # `pycal` start, though only a calibration's intervals need it
+    from scipy.stats import t as student_t
+
     return Z95 if math.isinf(dof) else float(student_t.ppf(0.975, max(dof, 1.0)))
 
 

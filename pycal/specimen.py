@@ -22,7 +22,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .study import Specimen
 
@@ -84,6 +83,14 @@ class Packing:
         return (float(np.max(x[:, 1] - reach)), float(np.min(x[:, 1] + reach)))
 
 
+def _tree(x: np.ndarray):
+    """A k-d tree of the centres (scipy.spatial imported here: only a new packing needs it,
+    and it took 0.4 s of every `pycal` start)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(x)
+
+
 def specimen_hash(spec: Specimen) -> str:
     """One packing's key: the ensemble size is not part of it (members are cached by seed),
     nor are the rectangle's fields of a disc (None), so a disc's key is what it always was."""
@@ -134,7 +141,7 @@ def _relax(x, r, outline):
     for it in range(GROWTH_ITERATIONS):
         scale = min(1.0, 0.6 + 0.8 * it / GROWTH_ITERATIONS)
         rs = r * scale
-        pairs = cKDTree(x).query_pairs(reach * scale, output_type="ndarray")
+        pairs = _tree(x).query_pairs(reach * scale, output_type="ndarray")
         i, j = pairs[:, 0], pairs[:, 1]
         d = x[j] - x[i]
         dist = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
@@ -156,7 +163,7 @@ def _trim_overlaps(x, r):
     """Shrink radii until no pair overlaps (the jammed packing keeps small overlaps)."""
     r = r.copy()
     for _ in range(100):
-        pairs = cKDTree(x).query_pairs(2 * r.max(), output_type="ndarray")
+        pairs = _tree(x).query_pairs(2 * r.max(), output_type="ndarray")
         dist = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
         overlap = r[pairs[:, 0]] + r[pairs[:, 1]] - dist
         hit = overlap > 0
@@ -170,7 +177,7 @@ def _trim_overlaps(x, r):
 
 
 def _bond(x, r, gap_max, floater_gap):
-    tree = cKDTree(x)
+    tree = _tree(x)
     pairs = tree.query_pairs(2 * r.max() + floater_gap, output_type="ndarray")
     gap = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - r[pairs[:, 0]] - r[pairs[:, 1]]
     bonded = gap <= gap_max

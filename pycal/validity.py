@@ -38,7 +38,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .optimize import Z95
 
@@ -86,6 +85,8 @@ def centre_band_ratio(strip_width_mm: float | None, diameter_mm: float) -> float
     alpha = math.asin(min(strip_width_mm / diameter_mm, 1.0))
     if hondros_tension(0.0, alpha) <= 0:   # strips over about 0.81 D: no tension at the centre
         return 0.0
+    from scipy.optimize import brentq
+
     return brentq(hondros_tension, 0.0, 1 - 1e-9, args=(alpha,))
 
 
