@@ -169,9 +169,9 @@ def twins(tmp_path_factory, store):
 def test_the_brazilian_test_alone_cannot_pin_kn_ks_or_both_strengths(twins):
     """The splitting test's two responses (load, displacement) pin at most two directions of
     the four: kn_ks, which neither follows, stays unpinned, and of the two strengths at most
-    one, since the load follows a combination of them. Measured on the suite's twin: tau_c
-    alone is identified (62.04, [36.3, 106.0], truth 66); E_c, kn_ks and sigma_c are not (from
-    the far X0 of benchmarks/twins.py, E_c alone was)."""
+    one, since the load follows a combination of them. Measured on the suite's twin: E_c and
+    tau_c are identified (9.012 [6.62, 12.26] and 61.51 [36.2, 104.4], truth 10 and 66); kn_ks
+    and sigma_c are not (from the far X0 of benchmarks/twins.py, E_c alone was)."""
     s = twins["brazilian"]
     assert s["identified"]["kn_ks"] is False and s["interval"]["kn_ks"] is None
     assert "kn_ks" in s["pinning"]["needs"]
@@ -205,27 +205,28 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
     beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the
     weakest direction of the joint fit is their contrast, and tau_c's interval is the widest.
-    Measured on the suite's twin: the weakest direction 0.24 E_c - 0.84 sigma_c + 0.49 tau_c,
-    its singular value 17.9 % of the strongest (0.062 of 0.343); intervals (log half-widths)
-    E_c +-18 %, kn_ks +-21 %, sigma_c +-28 %, tau_c +-50 %, all holding the truth. The full
-    twin (paper design, 160 transit times) read 7.7 % and 10.3 % on two fresh clones; when the
-    UCS was read off the columns of a split specimen it was 1.7 %, and neither strength was
-    identified."""
+    Measured on the suite's twin: the weakest direction -0.14 E_c + 0.94 sigma_c - 0.31 tau_c,
+    its singular value 16.2 % of the strongest (0.0516 of 0.319); intervals (log half-widths)
+    E_c +-19 %, kn_ks +-21 %, sigma_c +-35 %, tau_c +-52 %, all holding the truth. The full
+    twin (paper design, 160 transit times) reads 10.3 % (0.0173 of 0.168) to the last bit on
+    every machine and store order tried (docs/limits.md); when the UCS was read off the columns
+    of a split specimen it was 1.7 %, and neither strength was identified."""
     s = twins["joint"]
     weakest = min(s["pinning"]["directions"], key=lambda d: d["singular_value"])
     w = {p: _weight(weakest["combination"], p) for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
     assert w["sigma_c"] * w["tau_c"] < 0, weakest              # a contrast of the two
     assert min(abs(w["sigma_c"]), abs(w["tau_c"])) > max(abs(w["E_c"]), abs(w["kn_ks"])), w
-    # below 22 %: measured 17.9 %; the full twin's value moved by a third between two fresh
-    # clones (7.7 and 10.3 %), so a quarter above the measured value is the room left
-    assert s["singular_values"][-1] < 0.22 * s["singular_values"][0]
+    # below 20 %: measured 16.2 %; it read 17.9 % at f99c8e1, before the two-speed decks
+    # (1a0f89c) and the gauge rule re-ran every run, so a change of the decks moves it by
+    # about 2 points, the room left
+    assert s["singular_values"][-1] < 0.20 * s["singular_values"][0]
     for p in ("sigma_c", "tau_c"):
         lo, hi = s["interval"][p]
         assert lo <= SMALL_TRUTH[p] <= hi, (p, s["interval"][p])
     # the intervals are x exp(+- h / x): h / x is half the log of their ratio
     relative = {p: math.log(s["interval"][p][1] / s["interval"][p][0]) / 2
                 for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
-    assert max(relative, key=relative.get) == "tau_c", relative     # 0.50 against <= 0.28
+    assert max(relative, key=relative.get) == "tau_c", relative     # 0.52 against <= 0.35
 
 
 def _weight(combination: str, p: str) -> float:

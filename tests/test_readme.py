@@ -161,7 +161,8 @@ def test_the_quick_study_is_an_ensemble_twin_whose_intervals_hold_its_truth(quic
         assert proc.returncode == 0, proc.stderr
         return json.loads(proc.stdout.strip().splitlines()[-1])
 
-    # the deck's target is what the truth gives on packings 9-12 (printed to 4 digits there)
+    # the deck's target is what the truth gives on packings 9-12, printed there to 4 digits:
+    # half a unit of the 4th is at most 3.7e-4 of a value (0.1367 mm)
     truth = pycal_json("run", str(deck), "--set", "specimen.seed=9",
                        *(f"--set={p}={v}" for p, v in QUICK_TRUTH.items()))
     target = yaml.safe_load(deck.read_text())["target"]
