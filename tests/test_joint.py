@@ -208,9 +208,10 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     Measured on the suite's twin: the weakest direction -0.14 E_c + 0.94 sigma_c - 0.31 tau_c,
     its singular value 16.2 % of the strongest (0.0516 of 0.319); intervals (log half-widths)
     E_c +-19 %, kn_ks +-21 %, sigma_c +-35 %, tau_c +-52 %, all holding the truth. The full
-    twin (paper design, 160 transit times) reads 10.3 % (0.0173 of 0.168) to the last bit on
-    every machine and store order tried (docs/limits.md); when the UCS was read off the columns
-    of a split specimen it was 1.7 %, and neither strength was identified."""
+    twin (paper design, 160 transit times) reads 7.2 % (0.0267 of 0.369); it read 10.3 % at
+    04603d6, to the last bit on every machine and store order tried (docs/limits.md). When the
+    UCS was read off the columns of a split specimen it was 1.7 %, and neither strength was
+    identified."""
     s = twins["joint"]
     weakest = min(s["pinning"]["directions"], key=lambda d: d["singular_value"])
     w = {p: _weight(weakest["combination"], p) for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
