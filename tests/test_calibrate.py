@@ -1,5 +1,6 @@
 """Calibration on the small disc with the real LAMMPS: twin experiments (the truth is known),
-the ensemble with its held-out check, the CLI's exit codes, and Dask."""
+the CLI's exit codes, local slopes, predictions, reproducibility and Dask. The ensemble twin with
+its held-out check is decks/quick's README calibration (tests/test_readme.py)."""
 
 from __future__ import annotations
 
