@@ -18,17 +18,14 @@ import argparse
 import math
 import statistics
 from dataclasses import replace
-from pathlib import Path
+
+from compression_size import ESTIMATE, JOINT  # c35-joint's estimate, one place
 
 from pycal.ensemble import run_ensembles
 from pycal.optimize import packings_dof, q95
 from pycal.store import Store
 from pycal.study import load_study
 
-ROOT = Path(__file__).resolve().parent.parent
-JOINT = ROOT / "decks" / "c35-joint" / "study.yaml"
-ESTIMATE = {"E_c": 40.413, "kn_ks": 2.1248, "mu": 1.24, "sigma_c": 8.122, "tau_c": 56.701,
-            "beta": 0.1}         # c35-joint's estimate with the gauge rule (docs/tutorial.md)
 TAU_HALF_STEP = 20.0             # half c35-joint's tau_c step
 # name: (microparameters changed, specimen keys changed)
 SETTINGS = {
@@ -54,6 +51,7 @@ def main() -> None:
     parser.add_argument("--packings", type=int, default=8)
     args = parser.parse_args()
     tests = dict(load_study(JOINT).named_tests())
+    press, split = tests["compression"], tests["splitting"]
     store = Store()
     n = args.packings
     print(f"c35-joint at {ESTIMATE}, {n} packings of each test a point; tau_c +- "
@@ -63,7 +61,6 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, (micro, specimen) in SETTINGS.items():
         x = {**ESTIMATE, **micro}
-        press, split = tests["compression"], tests["splitting"]
         tau = x["tau_c"]
         mid, up, down, disc = run_ensembles(
             [_at(press, x, specimen, n), _at(press, x, specimen, n, tau_c=tau + TAU_HALF_STEP),

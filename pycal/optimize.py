@@ -183,8 +183,8 @@ def q95(dof: float) -> float:
     """The two-sided 95 % quantile of Student's t with `dof` degrees of freedom, the normal's
     Z95 when the se is known (dof infinite). An se measured on n packings has n - 1: with 4,
     the mean lies within 1.96 se only 86 % of the time, within 3.18 se 95 %."""
-    # scipy imported where it is used, here and below: scipy.stats alone took 0.7 s of every
-    # `pycal` start, though only a calibration's intervals need it
+    # scipy imported where it is used (here, and in solve for scipy.optimize): scipy.stats
+    # alone took 0.7 s of every `pycal` start, though only a calibration's intervals need it
     from scipy.stats import t as student_t
 
     return Z95 if math.isinf(dof) else float(student_t.ppf(0.975, max(dof, 1.0)))

@@ -75,10 +75,13 @@ def small_result(small_study, store) -> dict:
     return run_study(small_study, store)
 
 
-def pycal(*args, cwd=ROOT, check=False) -> subprocess.CompletedProcess:
-    """Run the real `pycal` command line (a subprocess, as a user would)."""
+def pycal(*args, cwd=ROOT, check=False, store: Path | None = None
+          ) -> subprocess.CompletedProcess:
+    """Run the real `pycal` command line (a subprocess, as a user would), on the session's
+    store or on `store`."""
+    env = {**os.environ, **({"PYCAL_RUNS": str(store)} if store is not None else {})}
     proc = subprocess.run([sys.executable, "-m", "pycal.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, env=os.environ.copy(), timeout=1800)
+                          capture_output=True, text=True, env=env, timeout=1800)
     if check and proc.returncode != 0:
         raise AssertionError(f"pycal {' '.join(map(str, args))} failed:\n{proc.stderr}")
     return proc

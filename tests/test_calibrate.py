@@ -6,9 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -414,10 +411,7 @@ def test_a_study_gives_the_same_numbers_with_one_worker_two_workers_and_the_sess
     path = _tiny_quick(tmp_path, "tiny")
     found = []
     for store, workers in ((tmp_path / "one", "1"), (tmp_path / "two", "2"), (store_root, "2")):
-        env_store = {"PYCAL_RUNS": str(store)}
-        proc = subprocess.run([sys.executable, "-m", "pycal.cli", "calibrate", str(path),
-                               "--json", "--workers", workers], capture_output=True, text=True,
-                              env={**os.environ, **env_store}, timeout=900)
+        proc = pycal("calibrate", path, "--json", "--workers", workers, store=store)
         assert proc.returncode in (0, 1), proc.stderr
         found.append(_what_it_found(json.loads(proc.stdout.strip().splitlines()[-1])))
     assert found[0] == found[1] == found[2]

@@ -8,18 +8,15 @@ The long C35 figures stay with `benchmarks/readme_figures.py`."""
 from __future__ import annotations
 
 import json
-import os
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from .conftest import ROOT
+from .conftest import ROOT, pycal
 
 MARK = "<!-- readme-test -->"
 TIME = re.compile(r"\b\d+(\.\d+)? s\b")          # a wall time: "4.7 s", "61 s"
@@ -77,6 +74,7 @@ def _same_line(printed: str, shown: str) -> bool:
 
 
 BLOCKS = _blocks()
+STEPS = dict(BLOCKS)            # name -> steps
 
 
 def test_the_readme_is_a_front_page():
@@ -94,13 +92,11 @@ def test_the_readme_has_marked_examples():
 
 def _printed(steps, store: Path) -> list[list[str]]:
     """What each command of a block prints, run from the checkout on `store`."""
-    env = {**os.environ, "PYCAL_RUNS": str(store)}
     out = []
     for command, _ in steps:
         argv = shlex.split(command)
         assert argv[0] == "pycal", command
-        proc = subprocess.run([sys.executable, "-m", "pycal.cli", *argv[1:]], cwd=ROOT,
-                              capture_output=True, text=True, env=env, timeout=900)
+        proc = pycal(*argv[1:], store=store)
         out.append((proc.stdout + proc.stderr).splitlines())
     return out
 
@@ -116,8 +112,7 @@ def quick_tour(tmp_path_factory) -> dict:
     """The quick blocks run once, in order, on one fresh store: name -> printed lines; and
     "store": that store."""
     store = tmp_path_factory.mktemp("quick-tour")
-    steps = dict(BLOCKS)
-    return {"store": store, **{name: _printed(steps[name], store) for name in QUICK}}
+    return {"store": store, **{name: _printed(STEPS[name], store) for name in QUICK}}
 
 
 @pytest.mark.slow
@@ -125,7 +120,7 @@ def quick_tour(tmp_path_factory) -> dict:
 def test_readme_example_prints_what_the_readme_shows(name, tmp_path, request):
     # a fresh store, as a newcomer's checkout has: run counts and "(stored)" depend on it (the
     # quick blocks share one, in reading order)
-    steps = dict(BLOCKS)[name]
+    steps = STEPS[name]
     printed = (request.getfixturevalue("quick_tour")[name] if name in QUICK
                else _printed(steps, tmp_path / "runs"))
     for (command, expected), lines in zip(steps, printed, strict=True):
@@ -153,12 +148,9 @@ def test_the_quick_study_is_an_ensemble_twin_whose_intervals_hold_its_truth(quic
     and the held-out mean, recomputed from the members' own result files, must agree with the
     target within two combined standard errors."""
     deck = ROOT / "decks" / "quick" / "study.yaml"
-    env = {**os.environ, "PYCAL_RUNS": str(quick_tour["store"])}
 
     def pycal_json(*args):
-        proc = subprocess.run([sys.executable, "-m", "pycal.cli", *args, "--json"], cwd=ROOT,
-                              capture_output=True, text=True, env=env, timeout=900)
-        assert proc.returncode == 0, proc.stderr
+        proc = pycal(*args, "--json", store=quick_tour["store"], check=True)
         return json.loads(proc.stdout.strip().splitlines()[-1])
 
     # the deck's target is what the truth gives on packings 9-12, printed there to 4 digits:
