@@ -43,6 +43,14 @@ PROTOCOLS = {
                       "loading.slow_from=0.7"],
     "80, x4 to 0.7": ["loading.transit_times=80", "loading.fast_factor=4",
                       "loading.slow_from=0.7"],
+    # cheaper quasi-static parts for the demo (issue 32, item 2): a later switch, a faster
+    # slow speed
+    "80, x8 to 0.8": ["loading.transit_times=80", "loading.fast_factor=8",
+                      "loading.slow_from=0.8"],
+    "60, x8 to 0.7": ["loading.transit_times=60", "loading.fast_factor=8",
+                      "loading.slow_from=0.7"],
+    "40, x8 to 0.7": ["loading.transit_times=40", "loading.fast_factor=8",
+                      "loading.slow_from=0.7"],
     # the small disc's own rate (decks/small, at its initial values: --deck decks/small --initial)
     "160": ["loading.transit_times=160", "loading.fast_factor=1"],
     "160, x8 to 0.7": ["loading.transit_times=160", "loading.fast_factor=8",

@@ -355,7 +355,7 @@ class Calibration:
         held = lab.measure("holdout", best.x, "holdout",
                            compliance=best.compliance_read_mm_per_kN)
         spread = lab.intervals(best, model_used, fit_used, centre_steps, self.notes)
-        pinned = pinning(model_used, free, centre_steps, lab.fit_target)
+        pinned = pinning(model_used, free, centre_steps, lab.fit_target, fit_used)
         pinned["needs"].update(spread.pop("unbounded"))     # too scattered to bound
         return {
             "with_stiffness": stiffness_target(study, self.fits[-1], best.result, model_used,

@@ -183,7 +183,11 @@ class Lab:
                 compliance: float | None = None) -> Step:
         """The estimate (or the held-out check) on its packings; with
         calibration.precision_percent, in batches of BATCH_PACKINGS until the 95 % half-width
-        of its own mean load is within it (or max_packings are in, or a run failed).
+        of its own mean load is within it (or max_packings are in, or a run failed). An
+        estimate that `clearly_misses` the target stops there: more packings would only measure
+        the miss better, and the next iteration needs the next estimate (the demo's first one
+        missed by 9 % on 48 packings, 28 of them past the batch that already showed it). The
+        held-out check always goes on to its precision: it is the figure a user trusts.
         `compliance`: a fitted compliance to read it with (the held-out check takes the
         verified one's; None: fitted to this step when calibration.compliance is fit)."""
         cal, batch = self.study.calibration, 0
@@ -194,11 +198,27 @@ class Lab:
             if (not cal.precision_percent or step.result.get("status") != "ok"
                     or packings >= cal.max_packings
                     or half_width_percent(step.result, self.load_keys[0])
-                    <= cal.precision_percent):
+                    <= cal.precision_percent
+                    or (stage == "verify" and self.clearly_misses(step))):
                 break
             batch += 1
         self.history.append(step)
         return step
+
+    def clearly_misses(self, step: Step) -> bool:
+        """Some response's mean is further from its target than the tolerance and than the 95 %
+        quantile of Student's t (on the Welch degrees of freedom of its parts) of the combined
+        standard error: the packings measured so far already place the target outside the
+        estimate's interval. Student's t, not the 1.96 of `bounds`: on 8 packings the mean lies
+        within 1.96 se only 91 % of the time, and a false miss costs an iteration."""
+        if step.result.get("status") != "ok":
+            return False
+        tol = self.study.calibration.tolerance_percent / 100
+        return any(abs(step.result[r] - self.target[r])
+                   > max(tol * abs(self.target[r]),
+                         q95(self.combined_dof(step.result, r))
+                         * self.combined_se(step.result, r))
+                   for r in self.responses if step.result.get(r) is not None)
 
     def count_runs(self, results: list[dict]) -> None:
         """Ensemble results' runs: those started now, and every member run read."""

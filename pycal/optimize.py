@@ -294,12 +294,15 @@ NEEDS = {
 RESPONDS = 0.05      # a scaled slope below this (of the strongest) is no response
 
 
-def pinning(model: LinearModel, free: list[str], steps: dict, target: dict) -> dict:
+def pinning(model: LinearModel, free: list[str], steps: dict, target: dict,
+            fit=None) -> dict:
     """Which measured quantity pins which combination, and what each unpinned parameter
     would need. The scaled response matrix M = W J S: a pinned direction (its right singular
     vector) is pinned by the quantities in its left singular vector, each with its share
     (the squares sum to 1); a parameter responds to a quantity when its scaled slope exceeds
-    RESPONDS of the largest."""
+    RESPONDS of the largest. With the `fit` the model came from, a slope its rule cut (|t| < 2
+    or R^2 below the threshold) that would have responded is named with its error: the
+    packings' noise hid it, which is not the same as a parameter that does not matter."""
     w = np.array([1.0 / abs(target[r]) for r in target])
     s = np.array([abs(steps[p]) for p in free])
     jac = model.jacobian(free, list(target))
@@ -318,11 +321,36 @@ def pinning(model: LinearModel, free: list[str], steps: dict, target: dict) -> d
         if identified[p]:
             continue
         moved = [responses[r] for r in np.argsort(-scaled[:, k]) if scaled[r, k] >= RESPONDS * top]
-        what = ("no measured quantity responds" if not moved else
-                f"{', '.join(moved)} respond(s), but only in a combination with other "
-                "parameters that the data cannot separate")
+        hidden = (_hidden_slopes(fit, p, target, s[k], top) if fit is not None and not moved
+                  else [])
+        if hidden:
+            what = (f"no slope stands clear of the packings' noise ({'; '.join(hidden)}), so "
+                    "whether it responds is not known: more packings a point "
+                    "(specimen.ensemble) or a larger step would tell")
+        else:
+            what = ("no measured quantity responds" if not moved else
+                    f"{', '.join(moved)} respond(s), but only in a combination with other "
+                    "parameters that the data cannot separate")
         needs[p] = f"{p}: {what}; {NEEDS[p]}"
     return {"directions": directions, "needs": needs}
+
+
+def _hidden_slopes(fit, p: str, target: dict, step: float, top: float) -> list[str]:
+    """The slopes of `p` that the fit's rule set to 0 but that would count as a response
+    (scaled by the target and the step, at least RESPONDS of the strongest), each as
+    "response slope +- se, |t|" or with its R^2."""
+    out = []
+    for resp in target:
+        raw = fit.slopes.get(resp, {}).get(p)
+        if (not raw or fit.coefficients.get(resp, {}).get(p, 0.0) != 0.0
+                or abs(raw * step / target[resp]) < RESPONDS * top):
+            continue
+        se = fit.slope_se.get(resp, {}).get(p)
+        if fit.rule == "t" and se:
+            out.append(f"{resp} {raw:.3g} +- {se:.2g} per unit of {p}, |t| {abs(raw) / se:.1f}")
+        else:
+            out.append(f"{resp} {raw:.3g} per unit of {p}, R^2 {fit.r2[resp][p]:.2f}")
+    return out
 
 
 def with_stiffness(model: LinearModel, stiffness_slopes: dict, free: list[str], steps: dict,

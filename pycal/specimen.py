@@ -150,9 +150,12 @@ def _relax(x, r, outline):
         i, j, d, dist, overlap = i[hit], j[hit], d[hit], dist[hit], overlap[hit]
         push = (d / dist[:, None]) * (0.5 * overlap)[:, None]
         w = (rs[j] ** 2 / (rs[i] ** 2 + rs[j] ** 2))[:, None]   # the smaller disc moves more
-        dx = np.zeros((n, 2))
-        np.add.at(dx, i, -push * w)       # half the overlap a pass: under-relaxed, stable
-        np.add.at(dx, j, push * (1 - w))
+        # half the overlap a pass: under-relaxed, stable. One bincount over i then j adds each
+        # disc's pushes in the order two np.add.at calls did, bit for bit, at half their cost
+        moves = np.concatenate([-push * w, push * (1 - w)])
+        ends = np.concatenate([i, j])
+        dx = np.stack([np.bincount(ends, moves[:, 0], n), np.bincount(ends, moves[:, 1], n)],
+                      axis=1)
         x = _inside(x + dx, rs, outline)
         if scale == 1.0 and (not len(overlap) or overlap.max() < 1e-4 * r.min()):
             break

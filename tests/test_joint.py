@@ -154,6 +154,33 @@ def test_pinning_names_the_quantity_behind_each_direction_and_what_a_parameter_l
     assert "q2 respond" in pinning(model(0.06), free, steps, target)["needs"]["kn_ks"]
 
 
+@pytest.mark.parametrize("rule, se, r2", [("t", 0.2, 0.9), ("r2", None, 0.5)])
+def test_pinning_says_a_slope_the_fit_cut_for_noise_is_not_known_to_be_zero(rule, se, r2):
+    """Constructed fit: q2's kn_ks slope, 0.3 against sigma_c's 0.5, was cut by the rule (0.3
+    +- 0.2 is |t| 1.5 < 2; or R^2 0.5 below 0.7): the message names it with its error, not as
+    "no measured quantity responds". tau_c's cut slope of 0.02 is 4 % of the strongest scaled
+    slope, below RESPONDS: that one does not respond."""
+    from pycal.fit import Fit
+
+    target = {"q1": 1.0, "q2": 1.0}
+    steps = {"E_c": 1.0, "kn_ks": 1.0, "sigma_c": 1.0, "tau_c": 1.0}
+    raw = {"q1": {"E_c": 0.5}, "q2": {"sigma_c": 0.5, "kn_ks": 0.3, "tau_c": 0.02}}
+    kept = {"q1": {"E_c": 0.5}, "q2": {"sigma_c": 0.5, "kn_ks": 0.0, "tau_c": 0.0}}
+    fit = Fit(x0={}, coefficients=kept, slopes=raw,
+              r2={"q1": {"E_c": 1.0}, "q2": {"sigma_c": 1.0, "kn_ks": r2, "tau_c": 0.1}},
+              intercepts={"q1": 0.0, "q2": 0.0}, at_x0={}, threshold=0.7,
+              slope_se={"q2": {"kn_ks": se, "tau_c": 0.2}} if se else {}, rule=rule)
+    out = pinning(LinearModel(fit.intercepts, kept), list(steps), steps, target, fit)
+    why = {"t": "q2 0.3 +- 0.2 per unit of kn_ks, |t| 1.5",
+           "r2": "q2 0.3 per unit of kn_ks, R^2 0.50"}
+    assert (f"kn_ks: no slope stands clear of the packings' noise ({why[rule]}), so whether it "
+            "responds is not known") in out["needs"]["kn_ks"]
+    assert "tau_c: no measured quantity responds" in out["needs"]["tau_c"]
+    # without the fit, the model alone cannot tell the two apart
+    assert "kn_ks: no measured quantity responds" in pinning(
+        LinearModel(fit.intercepts, kept), list(steps), steps, target)["needs"]["kn_ks"]
+
+
 # ---- twin experiments ----------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pytest
 
 from pycal.calibrate import Calibration
 from pycal.fit import T_MIN, fit_table
-from pycal.lab import BATCH_PACKINGS, half_width_percent
+from pycal.lab import BATCH_PACKINGS, Step, half_width_percent
 from pycal.optimize import Z95
 from pycal.study import load_study
 from pycal.sweep import DESIGN_OFFSETS, design
@@ -20,9 +20,9 @@ from pycal.sweep import DESIGN_OFFSETS, design
 from .conftest import SMALL
 
 
-def _calibration(store, **cal):
+def _calibration(store, load_kN=7, **cal):
     study = load_study(SMALL, [f"calibration.{k}={v}" for k, v in cal.items()]
-                       + ["target.peak_load_kN=7", "target.peak_displacement_mm=0.15",
+                       + [f"target.peak_load_kN={load_kN}", "target.peak_displacement_mm=0.15",
                           "steps.sigma_c=3", "specimen.ensemble=4"])
     return Calibration(study, store, workers=2, progress=False)
 
@@ -58,6 +58,50 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     peaks = [m["peak_load_kN"] for m in step.result["members"]]
     _assert_stopped_at_the_first_precise_batch(peaks, 30, 16)
     assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
+
+
+def test_sequential_verification_stops_at_the_first_batch_that_clearly_misses(store):
+    """Asked for 5 %, the small disc's initial point (the runs of the test above) against a
+    target twice its load: its first 4 packings already place 14 kN past Student's t of 3
+    degrees of freedom (3.18 se, recomputed here from the members' peaks), so it stops there
+    instead of running on to max_packings (8 here: the hold-out then takes seeds 9-16)."""
+    cal = _calibration(store, load_kN=14, precision_percent=5, max_packings=8)
+    step = cal.lab.measure("estimate", cal.study.initial.as_dict())
+    peaks = [m["peak_load_kN"] for m in step.result["members"]]
+    assert len(peaks) == BATCH_PACKINGS
+    se = np.std(peaks, ddof=1) / math.sqrt(len(peaks))
+    assert abs(np.mean(peaks) - 14) > 3.182 * se
+    # the held-out check never stops on a miss: it is measured to its precision
+    held = cal.lab.measure("holdout", cal.study.initial.as_dict(), stage="holdout")
+    assert len(held.result["members"]) > BATCH_PACKINGS
+
+
+def _verified(load_kN: float, se_kN: float, packings: int) -> Step:
+    """A constructed verified mean at the small study's target displacement (0.15 mm), its load
+    `load_kN` +- `se_kN` on `packings` packings."""
+    result = {"status": "ok", "seeds": list(range(1, packings + 1)), "peak_load_kN": load_kN,
+              "peak_load_se_kN": se_kN, "peak_displacement_mm": 0.15,
+              "peak_displacement_se_mm": 0.001}
+    return Step("estimate", {}, result)
+
+
+@pytest.mark.parametrize("distance_se, se_kN, packings, misses", [
+    (2.5, 0.2, 8, True),       # 2.5 se (7 % of 7 kN): past Student's t of 7 dof, 2.365
+    (2.2, 0.2, 8, False),      # past 1.96 but inside t(7): not yet clear on 8 packings
+    (2.2, 0.2, 32, True),      # the same distance on 32 packings: t(31) is 2.040
+    (10.0, 0.01, 32, False),   # 0.1 kN, 1.4 %: inside the 2 % tolerance however precise
+])
+def test_an_estimate_clearly_misses_past_the_tolerance_and_student_s_t(
+        store, distance_se, se_kN, packings, misses):
+    """The stop of a sequential verification on a miss (Lab.clearly_misses), on constructed
+    means whose distance from the target (7 kN) is given in standard errors: the bound is the
+    larger of the 2 % tolerance and q95 of Student's t on n - 1 degrees of freedom (the target
+    itself carries no se here)."""
+    lab = _calibration(store, precision_percent=5).lab
+    assert lab.study.calibration.tolerance_percent == 2.0
+    for sign in (1, -1):
+        step = _verified(7.0 + sign * distance_se * se_kN, se_kN, packings)
+        assert lab.clearly_misses(step) is misses
 
 
 def _half(values) -> float:
