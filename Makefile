@@ -21,8 +21,10 @@ demo: $(STAMP)
 	$(BIN)/pycal calibrate decks/c35/study.yaml --workers 2
 
 # two pytest-xdist workers, one test file each at a time (a file's module fixtures, such as
-# its twins, are computed once); both share one run store (tests/conftest.py)
-PYTEST  := $(BIN)/pytest -q -n 2 --dist loadfile
+# its twins, are computed once); both share one run store (tests/conftest.py). The files go
+# out in collection order, the heavy ones first (tests/conftest.py, HEAVY_FIRST): by default
+# xdist orders them by their number of tests, and the README's tours (6 tests, 2 minutes) went last
+PYTEST  := $(BIN)/pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 test: $(STAMP)
 	$(BIN)/ruff check pycal tests benchmarks

@@ -186,7 +186,7 @@ class Lab:
         of its own mean load is within it (or max_packings are in, or a run failed). An
         estimate that `clearly_misses` the target stops there: more packings would only measure
         the miss better, and the next iteration needs the next estimate (the demo's first one
-        missed by 9 % on 48 packings, 28 of them past the batch that already showed it). The
+        ran on to 48 packings and read +9 %; its first 16 already showed the miss). The
         held-out check always goes on to its precision: it is the figure a user trusts.
         `compliance`: a fitted compliance to read it with (the held-out check takes the
         verified one's; None: fitted to this step when calibration.compliance is fit)."""

@@ -88,8 +88,9 @@ def pycal(*args, cwd=ROOT, check=False, store: Path | None = None
 
 
 # the files whose tests take longest (the suite's twins, the calibrations, the README's tours)
-# start first: `--dist loadfile` hands out files in collection order, and a long file last
-# would leave one worker idle while the other runs it
+# start first: `--dist loadfile --no-loadscope-reorder` (the Makefile) hands out files in
+# collection order, and a long file last would leave one worker idle while the other runs it
+# (without the flag xdist orders the files by their number of tests, whatever this says)
 HEAVY_FIRST = ("test_joint.py", "test_calibrate.py", "test_readme.py", "test_jump_battery.py",
                "test_hard_cases.py")
 
