@@ -2,7 +2,7 @@
 #   make demo   installs pycal in .venv and calibrates the shipped C35 study
 #   make test   installs pycal with its test extras in .venv, runs the test suite and builds the docs
 #   make test-fast  the edit-test loop: ruff and the suite without the tests marked slow (about
-#               75 seconds on 2 cores)
+#               100 seconds on 2 cores)
 #   make docs   builds the documentation site into site/ (warnings are errors)
 PY      ?= python3
 VENV    := .venv
@@ -23,7 +23,9 @@ demo: $(STAMP)
 # two pytest-xdist workers, one test file each at a time (a file's module fixtures, such as
 # its twins, are computed once); both share one run store (tests/conftest.py). The files go
 # out in collection order, the heavy ones first (tests/conftest.py, HEAVY_FIRST): by default
-# xdist orders them by their number of tests, and the README's tours (6 tests, 2 minutes) went last
+# xdist orders them by their number of tests, and the README's tours (6 tests, 99 s) went last.
+# The suite is CPU-bound (its tests run LAMMPS on both cores), so the order saved only 6 s of
+# 486; only less work shortens it
 PYTEST  := $(BIN)/pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 test: $(STAMP)
