@@ -206,18 +206,16 @@ class Lab:
         return step
 
     def clearly_misses(self, step: Step) -> bool:
-        """Some response's mean is further from its target than the tolerance and than the 95 %
-        quantile of Student's t (on the Welch degrees of freedom of its parts) of the combined
-        standard error: the packings measured so far already place the target outside the
-        estimate's interval. Student's t, not the 1.96 of `bounds`: on 8 packings the mean lies
-        within 1.96 se only 91 % of the time, and a false miss costs an iteration."""
+        """Some response's mean is further from its target than the tolerance and is not
+        `consistent` with it (Student's t on the Welch degrees of freedom of the combined se):
+        the packings measured so far already place the target outside the estimate's interval.
+        Student's t, not the 1.96 of `bounds`: on 8 packings the mean lies within 1.96 se only
+        91 % of the time, and a false miss costs an iteration."""
         if step.result.get("status") != "ok":
             return False
         tol = self.study.calibration.tolerance_percent / 100
-        return any(abs(step.result[r] - self.target[r])
-                   > max(tol * abs(self.target[r]),
-                         q95(self.combined_dof(step.result, r))
-                         * self.combined_se(step.result, r))
+        return any(abs(step.result[r] - self.target[r]) > tol * abs(self.target[r])
+                   and not self.consistent(step.result, r)
                    for r in self.responses if step.result.get(r) is not None)
 
     def count_runs(self, results: list[dict]) -> None:
