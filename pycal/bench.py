@@ -92,17 +92,27 @@ def _timed(cmd, cwd) -> float:
 
 
 def overhead(study: Study, store: Store, folder: Path, repeats: int = 3) -> dict:
-    """Median wall time of pycal's worker against bare `lmp -in in.brazilian`, same deck."""
+    """Median wall time of the same deck three ways: bare `lmp -in in.brazilian`, pycal's
+    served worker (what a run uses: `run.execute`, after one run that starts the worker) and a
+    one-shot worker (`python -m pycal.worker FOLDER DECK`, which loads LAMMPS each time)."""
     import sys
+
+    from .run import execute
 
     deck = folder / "overhead"
     render_deck(study, load_packing(study.specimen, store.root), deck)
     lmp = [_timed([lmp_executable(), "-in", "in.brazilian", "-log", "none", "-screen", "none"],
                   deck) for _ in range(repeats)]
-    py = [_timed([sys.executable, "-m", "pycal.worker", str(deck), "in.brazilian"], deck)
-          for _ in range(repeats)]
-    return {"lmp_s": statistics.median(lmp), "pycal_s": statistics.median(py),
-            "ratio": statistics.median(py) / statistics.median(lmp), "repeats": repeats}
+    one_shot = [_timed([sys.executable, "-m", "pycal.worker", str(deck), "in.brazilian"], deck)
+                for _ in range(repeats)]
+    served = []
+    for _ in range(repeats + 1):
+        start = time.perf_counter()
+        execute(deck, study.numerics.wall_limit_s)
+        served.append(time.perf_counter() - start)
+    median = {"lmp_s": statistics.median(lmp), "pycal_s": statistics.median(served[1:]),
+              "one_shot_s": statistics.median(one_shot)}
+    return {**median, "ratio": median["pycal_s"] / median["lmp_s"], "repeats": repeats}
 
 
 def mpi_speedup(study: Study, store: Store, folder: Path) -> dict:
@@ -221,8 +231,9 @@ def _write(folder: Path, rows: list[dict], extra: dict) -> None:
         lines.append(f"| {s['radius_scale']:g} | {s['particles']} | {s['bonds']} | {s['steps']}"
                      f" | {s['wall_s']} | {s['us_per_particle_step']:.3f} |")
     o, m = extra["overhead"], extra["mpi"]
-    lines += ["", f"Overhead: pycal worker {o['pycal_s']:.2f} s against bare lmp "
-                  f"{o['lmp_s']:.2f} s (median of {o['repeats']}): ratio {o['ratio']:.3f}.",
+    lines += ["", f"Overhead: pycal's served worker {o['pycal_s']:.2f} s (one-shot "
+                  f"{o['one_shot_s']:.2f} s) against bare lmp {o['lmp_s']:.2f} s (median of "
+                  f"{o['repeats']}): ratio {o['ratio']:.3f}.",
               "", f"MPI: serial {m.get('serial_s', 0):.2f} s, mpirun -np 2 "
                   f"{m.get('np2_s', float('nan')):.2f} s, speed-up {m.get('speedup', 0):.2f}; "
                   f"peak differs by {m.get('peak_difference_percent', float('nan')):.3f} %.", ""]

@@ -1,6 +1,6 @@
 """Execution: run a list of studies on a local pool or a Dask scheduler, results in order.
 
-Runs go to a local pool (threads: each run is already its own LAMMPS process, see
+Runs go to a local pool (threads: each run already runs in a LAMMPS worker process, see
 `run.execute`) or to a Dask distributed scheduler. Every finished run lands in the store as it
 finishes. A task that raises is a `failed` result with its reason, never a lost batch. The
 ensemble and sweep layers both sit on this module, so nothing imports in a circle.

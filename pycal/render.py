@@ -7,6 +7,7 @@ formatted by `num` or a name from the safe character set. Rendering is determini
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -141,7 +142,15 @@ def templates_dir() -> Path:
 
 
 def environment(folder: Path | None = None) -> SandboxedEnvironment:
-    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(str(folder or templates_dir())),
+    """The templates' Jinja2 environment, one per folder and process: it keeps the compiled
+    templates (a template changed on disk is compiled again), where a new one compiled every
+    template at every run, 0.1 s of a small disc's run."""
+    return _environment(str(folder or templates_dir()))
+
+
+@functools.lru_cache(maxsize=8)
+def _environment(folder: str) -> SandboxedEnvironment:
+    env = SandboxedEnvironment(loader=jinja2.FileSystemLoader(folder),
                                undefined=jinja2.StrictUndefined, autoescape=False,
                                keep_trailing_newline=True, finalize=_finalize)
     env.filters["num"] = num

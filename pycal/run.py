@@ -1,6 +1,7 @@
 """One test of any scene: render the deck, run it in a worker process, read off the result.
 
-LAMMPS runs through its Python module in a separate process, so a LAMMPS error, a crash or a
+LAMMPS runs through its Python module in a separate worker process (pycal/worker.py), kept
+from run to run but with a new LAMMPS instance for each deck, so a LAMMPS error, a crash or a
 kill cannot take the driver down. The run folder holds the deck, its data file, the log, the
 curve (curve.csv), the broken bonds with their mode (cracks.csv) and result.json.
 
@@ -19,10 +20,14 @@ timed-out runs are not stored as finished, so a re-run computes them again.
 
 from __future__ import annotations
 
+import atexit
 import json
+import os
 import re
+import select
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -39,6 +44,7 @@ from .specimen import Packing, bond_types, estimated_particles, load_packing, sp
 from .store import Store, state_hash
 from .study import Study, StudyError
 from .validity import EARLY_SAMPLES
+from .worker import STDERR_NAME
 
 RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy from nowhere
 # measured limit (docs/measurements.md "Numerics"): above it runs blow up
@@ -87,26 +93,102 @@ def check_runnable(study: Study) -> None:
                          f"{STABLE_TIMESTEP_FACTOR} of this model (runs blow up)")
 
 
+class Worker:
+    """A served LAMMPS worker (`python -m pycal.worker` with no folder): runs one deck at a time
+    and is kept for the next (pycal/worker.py says what that saves)."""
+
+    def __init__(self):
+        self.owner = os.getpid()          # a forked child must not write to its parent's
+        self.runs = 0
+        self.proc = subprocess.Popen([sys.executable, "-m", "pycal.worker"], text=True,
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.DEVNULL)
+
+    def send(self, folder: Path, deck: str) -> None:
+        self.proc.stdin.write(json.dumps({"folder": str(folder), "deck": deck}) + "\n")
+        self.proc.stdin.flush()
+
+    def outcome(self, timeout_s: float) -> str | None:
+        """The served deck's outcome line; None if the worker died (TimeoutError past
+        `timeout_s`)."""
+        if not select.select([self.proc.stdout], [], [], timeout_s)[0]:
+            raise TimeoutError
+        return self.proc.stdout.readline().strip() or None
+
+    def alive(self) -> bool:
+        return self.owner == os.getpid() and self.proc.poll() is None
+
+    def stop(self) -> None:
+        if self.owner == os.getpid():
+            self.proc.stdin.close()           # it exits at the end of its input
+            self.proc.wait()
+
+
+_IDLE: list[Worker] = []                # served workers waiting for a deck
+_IDLE_LOCK = threading.Lock()
+MAX_IDLE = 8                            # a pool's threads each keep one; more are stopped
+# a served worker's memory grows by about 1.5 MB a small-disc run (51 MB after 1, 96 MB after
+# 30, LAMMPS's or ctypes's), so it is replaced after this many; a start costs 0.2 s
+RUNS_PER_WORKER = 40
+
+
+def _take_worker() -> Worker:
+    with _IDLE_LOCK:
+        while _IDLE:
+            worker = _IDLE.pop()
+            if worker.alive():
+                return worker
+    return Worker()
+
+
+def _give_back(worker: Worker) -> None:
+    with _IDLE_LOCK:
+        if len(_IDLE) < MAX_IDLE:
+            _IDLE.append(worker)
+            return
+    worker.stop()
+
+
+@atexit.register
+def _stop_idle() -> None:
+    with _IDLE_LOCK:
+        idle = list(_IDLE)
+        _IDLE.clear()
+    for worker in idle:
+        worker.stop()
+
+
 def execute(folder: Path, wall_limit_s: float, deck: str = DECK_NAME) -> tuple[str, str]:
-    """Run `deck` in `folder` in a worker subprocess: (outcome, message), outcome one of done,
+    """Run `deck` in `folder` on a served worker: (outcome, message), outcome one of done,
     error (LAMMPS raised), failed, killed, timeout."""
     folder = Path(folder)
     (folder / "worker.json").unlink(missing_ok=True)
-    proc = subprocess.Popen([sys.executable, "-m", "pycal.worker", str(folder), deck],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    worker = _take_worker()
     try:
-        _, stderr = proc.communicate(timeout=wall_limit_s + GRACE_S)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
+        worker.send(folder, deck)
+    except BrokenPipeError:               # it died while idle: one new worker, once
+        worker = Worker()
+        worker.send(folder, deck)
+    try:
+        line = worker.outcome(wall_limit_s + GRACE_S)
+    except TimeoutError:
+        worker.proc.kill()
+        worker.proc.wait()
         return "timeout", f"worker passed the wall-clock limit of {wall_limit_s} s"
+    worker.runs += 1
+    if line == "done" and worker.runs < RUNS_PER_WORKER:
+        _give_back(worker)
+    elif line == "done":
+        worker.stop()
+    else:
+        worker.proc.wait()               # it ends after any other outcome, or has died
     try:
         report = json.loads((folder / "worker.json").read_text())
         return report["outcome"], report["message"]
     except (FileNotFoundError, json.JSONDecodeError, KeyError):
-        code = proc.returncode
+        code = worker.proc.returncode
         how = f"killed by signal {-code}" if code < 0 else f"exit {code}"
-        tail = stderr.decode(errors="replace").strip().splitlines()[-3:]
+        tail = _tail(folder / STDERR_NAME, 3).split("\n") if line is None else []
         return "killed", f"LAMMPS worker died ({how}) {' '.join(tail)}".strip()
 
 

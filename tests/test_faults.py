@@ -82,10 +82,14 @@ def _kill_first_worker(store_root: Path, killed: list, stop: threading.Event):
                 continue
             try:
                 cmd = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+                cwd = os.readlink(f"/proc/{pid}/cwd")
             except OSError:
                 continue
-            if b"pycal.worker" in cmd and any(str(store_root).encode() in c for c in cmd):
+            # a served worker is busy with this store's run while its folder is in the store
+            if b"pycal.worker" in cmd and cwd.startswith(str(store_root)):
                 time.sleep(0.5)                       # well into the run
+                if not os.readlink(f"/proc/{pid}/cwd").startswith(str(store_root)):
+                    continue                          # that run ended: the next one
                 os.kill(int(pid), signal.SIGKILL)
                 killed.append(pid)
                 return
@@ -242,3 +246,53 @@ def test_an_unreachable_scheduler_is_one_line_and_exit_1(store_root):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in lines[0]
     assert time.perf_counter() - start < 20       # not Dask's own 30 s wait, nor a traceback
+
+
+# ---- the served worker (run.execute, pycal/worker.py) ----------------------------------------
+
+def test_a_served_deck_runs_in_a_new_lammps_instance_of_its_own(tmp_path):
+    """Two decks one after another on one served worker, each defining the index variable
+    `leak` and printing it: an index variable keeps its first value in one LAMMPS instance, so
+    the second deck prints its own value only if it has an instance of its own."""
+    printed = []
+    for value in ("first", "second"):
+        folder = tmp_path / value
+        folder.mkdir()
+        (folder / "in.leak").write_text(f'variable leak index {value}\n'
+                                        'print "${leak}" file leak.txt\n')
+        assert run_module.execute(folder, 60.0, deck="in.leak") == ("done", "")
+        printed.append((folder / "leak.txt").read_text().strip())
+    assert printed == ["first", "second"]
+
+
+def test_a_served_run_is_the_one_shot_worker_s_bit_for_bit(tmp_path, store):
+    """The small disc's deck run by a one-shot worker (`python -m pycal.worker FOLDER DECK`,
+    a fresh process) and twice on served workers that ran other decks before: curve.txt, as
+    LAMMPS wrote it, is the same bytes each time."""
+    study = load_study(SMALL).with_microparameters(E_c=8.5)
+    first = Path(run_study(study, store)["run_dir"])      # served, maybe after other decks
+    deck = tmp_path / "deck"
+    shutil.copytree(first, deck)
+    (deck / "curve.txt").unlink()
+    subprocess.run([sys.executable, "-m", "pycal.worker", str(deck), "in.brazilian"],
+                   check=True, timeout=300)
+    one_shot = (deck / "curve.txt").read_bytes()
+    assert one_shot == (first / "curve.txt").read_bytes()
+    (deck / "curve.txt").unlink()
+    assert run_module.execute(deck, 300.0)[0] == "done"
+    assert (deck / "curve.txt").read_bytes() == one_shot
+
+
+def test_a_served_worker_is_replaced_after_its_runs(tmp_path, monkeypatch):
+    """With RUNS_PER_WORKER at 2, the third deck runs on a new worker process: each deck
+    prints its worker's process id (the parent of the shell LAMMPS starts)."""
+    monkeypatch.setattr(run_module, "RUNS_PER_WORKER", 2)
+    monkeypatch.setattr(run_module, "_IDLE", [])
+    pids = []
+    for k in range(3):
+        folder = tmp_path / str(k)
+        folder.mkdir()
+        (folder / "in.pid").write_text('shell "echo $PPID > pid.txt"\n')
+        assert run_module.execute(folder, 60.0, deck="in.pid")[0] == "done"
+        pids.append((folder / "pid.txt").read_text().strip())
+    assert pids[0] == pids[1] != pids[2], pids
