@@ -17,7 +17,7 @@ from .curve import steadiness
 from .render import DECK_NAME, render_deck  # noqa: F401 - the scene's deck, for scene.py
 from .specimen import Packing
 from .study import Study
-from .validity import RULES, Rules, assess, centre_band_ratio
+from .validity import RULES, Rules, assess, centre_band_ratio, splitting_window
 
 TEMPLATE = "in.brazilian.j2"
 CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
@@ -87,6 +87,14 @@ def validity_rules(study: Study) -> Rules:
         strip.width_mm if strip is not None else None, study.specimen.diameter_mm))
 
 
+def splitting_curve(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float,
+                    rules: Rules = RULES) -> np.ndarray:
+    """The part of the curve that is the splitting test: all of it, or up to the split when
+    the halves carried the load again (validity.splitting_window)."""
+    end = splitting_window(curve, cracks, disc_radius_mm, rules)
+    return curve if end is None else curve[: end + 1]
+
+
 def judge_again(run_dir: str | Path, disc_radius_mm: float, rules: Rules) -> dict:
     """A stored run's validity judged again with other `rules`, from its own curve.csv and
     cracks.csv (for the benchmarks that weigh the rule; a run's own verdict is read_result's)."""
@@ -94,21 +102,26 @@ def judge_again(run_dir: str | Path, disc_radius_mm: float, rules: Rules) -> dic
     result = json.loads((folder / "result.json").read_text())
     curve = np.loadtxt(folder / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
     cracks = np.loadtxt(folder / "cracks.csv", delimiter=",", skiprows=1, ndmin=2).reshape(-1, 4)
-    return assess(curve, cracks, disc_radius_mm, result["status"], result.get("quasi_static"),
-                  rules)
+    return assess(splitting_curve(curve, cracks, disc_radius_mm, rules), cracks, disc_radius_mm,
+                  result["status"], result.get("quasi_static"), rules)
 
 
 def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
                 status: str) -> dict:
     """What a lab reads off a splitting test: the splitting load and strength 2 F / (pi D t),
-    the displacements at the peak, and whether it was a valid test."""
-    out = summary(curve)
+    the displacements at the peak, and whether it was a valid test; a disc whose halves carried
+    the load again after it split through is read up to the split (`halves_peak_kN`: their
+    maximum, None otherwise)."""
+    rules = validity_rules(study)
+    test = splitting_curve(curve, cracks, packing.disc_radius_m * 1e3, rules)
+    out = summary(test)
     peak_n = (out["peak_load_kN"] or 0.0) * 1e3
     diameter_m, thickness_m = 2 * packing.disc_radius_m, packing.thickness_m
     return {**out,
             "splitting_strength_MPa": 2 * peak_n / (np.pi * diameter_m * thickness_m) / 1e6,
-            **assess(curve, cracks, packing.disc_radius_m * 1e3, status,
-                     out.get("quasi_static"), validity_rules(study)),
+            **assess(test, cracks, packing.disc_radius_m * 1e3, status,
+                     out.get("quasi_static"), rules),
+            "halves_peak_kN": float(curve[:, 1].max()) if len(test) < len(curve) else None,
             "platens": study.loading.platens}
 
 

@@ -51,7 +51,7 @@ RUNAWAY_KINETIC_RATIO = 1.0     # kinetic energy above the work done: energy fro
 STABLE_TIMESTEP_FACTOR = 0.7
 # bump when the reading of a run (status, peak, validity in this module and validity.py)
 # changes: it is part of the run key, so stored results are never read with stale rules
-POSTPROCESS_VERSION = 11
+POSTPROCESS_VERSION = 12
 GRACE_S = 30.0                  # beyond LAMMPS's own timer, before the worker is killed
 # LAMMPS errors that mean the dynamics blew up (its own words: "simulation unstable")
 UNSTABLE_PATTERNS = ("Lost atoms", "Out of range atoms", "Bond atoms missing",

@@ -30,6 +30,11 @@ the standards assume, so pycal locates it in every run instead of assuming it:
    loaded diameter fill at least SPLIT_COVERAGE of ten equal slices of its height (a through
    split, not a crack that wandered off to one side).
 A run that is not quasi-static, or whose maximum comes in the first samples, is no test.
+
+A disc that split through (broken bonds fill SPLIT_COVERAGE of the band's slices) and whose
+halves, wedged in curved jaws, then carried HALVES_RELOAD_RATIO times the load it split at is
+read up to its split (`splitting_window`), as a lab stops at the split: the halves' maximum is
+no splitting load.
 """
 
 from __future__ import annotations
@@ -48,6 +53,12 @@ DIAMETER_BAND_RATIO = 0.25  # the loaded-diameter band: |x| < R / 4
 SPLIT_SLICES = 10
 SPLIT_COVERAGE = 0.8       # slices of the band that must hold broken bonds
 EARLY_SAMPLES = 10         # a maximum this early means the jaws never loaded the disc
+# the halves of a disc that split through carried this many times its load before the split:
+# the test is read up to the split. Over 486 stored Brazilian runs (two demos, c35-joint on 16
+# packings, the battery) the maximum over the load before the through-split was 1.00-1.14 in
+# valid tests (the band cracks just before the final split) and 1.20-1.22 in two invalid ones;
+# once it was 4.34 (c35-joint's held-out seed 32 at beta 0.1: 114.5 kN after a split at 26.6 kN)
+HALVES_RELOAD_RATIO = 1.5
 
 
 @dataclass(frozen=True)
@@ -99,6 +110,42 @@ def first_failure(curve: np.ndarray) -> dict:
         return {"top": None, "drop": None}
     drop = int(drops[0])
     return {"top": int(np.argmax(curve[: drop + 1, 1])), "drop": drop}
+
+
+def split_through_mm(cracks: np.ndarray, disc_radius_mm: float, rules: Rules = RULES
+                     ) -> float | None:
+    """The displacement at which the broken bonds in the loaded diameter's band (|x| <
+    diameter_band_ratio R) first fill split_coverage of its slices, the same count as the
+    split rule of `assess`; None if they never do."""
+    band = cracks[np.abs(cracks[:, 0]) < rules.diameter_band_ratio * disc_radius_mm]
+    band = band[np.argsort(band[:, 2], kind="stable")]
+    slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
+                      * rules.split_slices).astype(int), 0, rules.split_slices - 1)
+    seen: set = set()
+    for s, d in zip(slices, band[:, 2], strict=True):
+        seen.add(int(s))
+        if len(seen) / rules.split_slices >= rules.split_coverage:
+            return float(d)
+    return None
+
+
+def splitting_window(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float,
+                     rules: Rules = RULES) -> int | None:
+    """The last sample of the splitting test when the halves carried the load again: the
+    first sample at or after the through-split where the load is FIRST_DROP below its running
+    maximum, if the curve's maximum is over HALVES_RELOAD_RATIO times the maximum up to there;
+    None when the whole curve is the test."""
+    if not len(cracks) or len(curve) < 2:
+        return None
+    split = split_through_mm(cracks, disc_radius_mm, rules)
+    if split is None:
+        return None
+    running = np.maximum.accumulate(curve[:, 1])
+    drops = np.flatnonzero((curve[:, 0] >= split) & (curve[:, 1] < (1 - FIRST_DROP) * running))
+    if not len(drops):
+        return None
+    end = int(drops[0])
+    return end if curve[:, 1].max() > HALVES_RELOAD_RATIO * running[end] else None
 
 
 def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status: str,

@@ -10,9 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pycal.brazilian import validity_rules
+from pycal.brazilian import splitting_curve, validity_rules
 from pycal.study import load_study
-from pycal.validity import RULES, assess, centre_band_ratio, fraction_interval
+from pycal.validity import (
+    RULES,
+    assess,
+    centre_band_ratio,
+    fraction_interval,
+    split_through_mm,
+    splitting_window,
+)
 
 from .conftest import C35
 
@@ -100,6 +107,45 @@ def test_a_through_split_fills_eight_of_ten_slices_of_the_diameter(slices, valid
     assert out["valid"] is valid, out["invalid_reason"]
     if not valid:
         assert "no split along the loaded diameter" in out["invalid_reason"]
+
+
+def test_the_through_split_is_where_the_band_first_fills_eight_of_ten_slices():
+    # slice k of the loaded diameter breaks at 0.1 (k + 1) mm, so the 8th slice fills at
+    # 0.8 mm (coverage 0.7 or 0.9 reads 0.7 or 0.9 mm); bonds at |x| = 0.3 R in every slice at
+    # 0.05 mm lie outside the band |x| < R / 4 (a band of 0.35 R reads 0.05 mm)
+    rows = [(0.0, -R_MM + (k + 0.5) * 2 * R_MM / 10, 0.1 * (k + 1), 0) for k in range(10)]
+    rows += [(0.3 * R_MM, -R_MM + (k + 0.5) * 2 * R_MM / 10, 0.05, 0) for k in range(10)]
+    assert split_through_mm(np.array(rows), R_MM) == pytest.approx(0.8)
+    assert split_through_mm(np.array(rows[:7]), R_MM) is None
+
+
+def _split_then_halves(ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """A rise to 20 kN at 0.50 mm, the split through (every slice broken at 0.505 mm), a fall
+    to 18 kN (10 %, less than a 30 % drop: the run goes on), the halves loaded again to
+    20 x `ratio` kN at 1.50 mm, then the fall to 60 %."""
+    d = np.arange(153) * SPACING_MM
+    load = np.r_[np.linspace(0.0, 20.0, 51), np.linspace(18.0, 20.0 * ratio, 100), 15.0, 12.0]
+    cracks = np.array(_event([1.0] * 5) + [(0.0, -R_MM + (k + 0.5) * 2 * R_MM / 10, 0.505, 0)
+                                           for k in range(10)])
+    return np.c_[d, load], cracks
+
+
+@pytest.mark.parametrize(("ratio", "read_kN"), [(1.45, 29.0), (1.55, 20.0)])
+def test_halves_that_carry_1_5_times_the_split_load_are_read_at_the_split(ratio, read_kN):
+    """The halves at 1.45 times the load the disc split at (29 kN): the whole curve is the
+    test and its maximum the splitting load (a ratio of 1.4 reads 20 kN); at 1.55 (31 kN) the
+    test ends at the first 5 % drop after the split, sample 51, and reads 20 kN (1.6 reads
+    31)."""
+    curve, cracks = _split_then_halves(ratio)
+    read = splitting_curve(curve, cracks, R_MM)
+    assert read[:, 1].max() == pytest.approx(read_kN)
+    assert splitting_window(curve, cracks, R_MM) == (None if read_kN > 20 else 51)
+
+
+def test_a_disc_that_split_at_its_maximum_is_read_whole():
+    # the split after the maximum, then the fall: no load after it to read past
+    curve = _curve()
+    assert splitting_window(curve, np.array(_event([1.0] * 5) + _split()), R_MM) is None
 
 
 @pytest.mark.parametrize(("x_ratio", "valid"), [(0.24, True), (0.26, False)])
