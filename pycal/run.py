@@ -111,7 +111,9 @@ class Worker:
     def outcome(self, timeout_s: float) -> str | None:
         """The served deck's outcome line; None if the worker died (TimeoutError past
         `timeout_s`)."""
-        if not select.select([self.proc.stdout], [], [], timeout_s)[0]:
+        poll = select.poll()              # not select.select: it fails on a file number
+        poll.register(self.proc.stdout, select.POLLIN)   # over 1023 in a busy driver
+        if not poll.poll(timeout_s * 1000):
             raise TimeoutError
         return self.proc.stdout.readline().strip() or None
 

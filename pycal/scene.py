@@ -32,9 +32,9 @@ class Scene:
     failed_early: Callable | None = None
 
 
-# included by every scene's deck
+# included by every scene's deck (tests/test_render.py checks each deck's includes are here)
 SHARED_TEMPLATES = ("microparameters.lmp.j2", "interactions.lmp.j2", "specimen.data.j2",
-                    "bond_coeffs.lmp.j2")
+                    "bond_coeffs.lmp.j2", "travel.lmp.j2", "run.lmp.j2")
 BRAZILIAN = Scene(
     name="brazilian", deck_name=brazilian.DECK_NAME, template=brazilian.TEMPLATE,
     render=brazilian.render_deck, curve_columns=brazilian.CURVE_COLUMNS,

@@ -11,6 +11,7 @@ from pycal.render import (
     BONDS_NAME,
     DATA_NAME,
     DECK_NAME,
+    SHIPPED_TEMPLATES,
     deck_context,
     environment,
     num,
@@ -97,3 +98,21 @@ def test_the_loading_rate_law_follows_the_moment_factor_and_is_unchanged_at_1():
         x = {"E_c": 3.0, "sigma_c": 10.0, "tau_c": tau, "beta": beta}
         assert compression.expected_peak_mm(rect.with_microparameters(**x)) == pytest.approx(
             1.9 * 10.0 * gain_c / 3000.0 * 40.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("scene", ["brazilian", "compression", "tension", "bending"])
+def test_every_template_a_scene_s_deck_includes_is_in_its_run_key(scene):
+    """The run key hashes the templates the scene names (scene.templates): every template its
+    deck includes, directly or through another, must be among them, or a changed template
+    would leave stored runs of the old deck standing (travel.lmp.j2 and run.lmp.j2 were left
+    out when the two speeds came in)."""
+    from pycal.scene import SCENES
+
+    folder = SHIPPED_TEMPLATES
+    seen, todo = set(), [SCENES[scene].template]
+    while todo:
+        name = todo.pop()
+        seen.add(name)
+        text = (folder / name).read_text()
+        todo += [n for n in re.findall(r'{%-?\s*include\s+"([^"]+)"', text) if n not in seen]
+    assert seen <= set(SCENES[scene].templates), seen - set(SCENES[scene].templates)
