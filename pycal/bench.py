@@ -173,7 +173,7 @@ def bench(study: Study, store: Store, *, quick: bool = False, workers: int | Non
                                        "error_vs_finest_percent": abs(m - finest) / finest * 100,
                                        "scatter_percent": sd / m * 100}
                             for k, (m, sd) in res.items()},
-             "overhead": overhead(study, store, folder),
+             "overhead": overhead(study, store, folder, repeats=1 if quick else 3),
              "mpi": mpi_speedup(study, store, folder)}
     default = next(r for r in rows if r["family"] == "default")
     extra["default_vs_reference"] = {
