@@ -112,15 +112,23 @@ def first_failure(curve: np.ndarray) -> dict:
     return {"top": int(np.argmax(curve[: drop + 1, 1])), "drop": drop}
 
 
+def _diameter_slices(cracks: np.ndarray, disc_radius_mm: float, rules: Rules
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The broken bonds in the loaded diameter's band (|x| < diameter_band_ratio R), in their
+    order, and the slice of the diameter's height each lies in."""
+    band = cracks[np.abs(cracks[:, 0]) < rules.diameter_band_ratio * disc_radius_mm]
+    slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
+                      * rules.split_slices).astype(int), 0, rules.split_slices - 1)
+    return band, slices
+
+
 def split_through_mm(cracks: np.ndarray, disc_radius_mm: float, rules: Rules = RULES
                      ) -> float | None:
     """The displacement at which the broken bonds in the loaded diameter's band (|x| <
     diameter_band_ratio R) first fill split_coverage of its slices, the same count as the
     split rule of `assess`; None if they never do."""
-    band = cracks[np.abs(cracks[:, 0]) < rules.diameter_band_ratio * disc_radius_mm]
-    band = band[np.argsort(band[:, 2], kind="stable")]
-    slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
-                      * rules.split_slices).astype(int), 0, rules.split_slices - 1)
+    band = cracks[np.argsort(cracks[:, 2], kind="stable")] if len(cracks) else cracks
+    band, slices = _diameter_slices(band, disc_radius_mm, rules)
     seen: set = set()
     for s, d in zip(slices, band[:, 2], strict=True):
         seen.add(int(s))
@@ -186,9 +194,7 @@ def assess(curve: np.ndarray, cracks: np.ndarray, disc_radius_mm: float, status:
                                f"{rules.centre_band_ratio:.3g} R)")
         else:
             reasons.append("the load dropped with no bond broken (a slip, not a crack)")
-    band = cracks[np.abs(cracks[:, 0]) < rules.diameter_band_ratio * disc_radius_mm]
-    slices = np.clip(((band[:, 1] + disc_radius_mm) / (2 * disc_radius_mm)
-                      * rules.split_slices).astype(int), 0, rules.split_slices - 1)
+    _, slices = _diameter_slices(cracks, disc_radius_mm, rules)
     coverage = len(np.unique(slices)) / rules.split_slices
     out["split_coverage"] = coverage
     if status == "ok" and coverage < rules.split_coverage:

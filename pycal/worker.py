@@ -9,8 +9,9 @@ the parent reports.
 Serving: each request is a JSON line {"folder", "deck"}; the deck runs in a LAMMPS instance of
 its own (made after the chdir, closed after the run, so no variable, fix or log outlives it),
 and the outcome comes back as one line on stdout. What serving saves is the start: Python,
-mpich and the 43 MB liblammps.so load once (0.2 s a run, a sixth of a small disc's). After any
-outcome but `done` the server exits: LAMMPS's state after an error is not trusted.
+mpich and the 43 MB liblammps.so load once (0.3 s of a small disc's 1.5 s deck,
+benchmarks/served_worker.py). After any outcome but `done` the server exits: LAMMPS's state
+after an error is not trusted.
 """
 
 from __future__ import annotations
