@@ -295,4 +295,5 @@ def test_a_served_worker_is_replaced_after_its_runs(tmp_path, monkeypatch):
         (folder / "in.pid").write_text('shell "echo $PPID > pid.txt"\n')
         assert run_module.execute(folder, 60.0, deck="in.pid")[0] == "done"
         pids.append((folder / "pid.txt").read_text().strip())
+    run_module._stop_idle()        # the test's own idle worker, before its list is put back
     assert pids[0] == pids[1] != pids[2], pids
