@@ -6,10 +6,11 @@ factor,
 Cundall local damping, bond (viscous) damping, bond-type binning, and particle resolution
 (radius scale at fixed disc size, a new packing per scale, three packing seeds each, so the
 resolution error is told apart from packing scatter). The reference is every knob at its
-slowest, finest setting at once. Also measured: pycal's overhead against bare `lmp`, and the
-cost per particle-step at three resolutions with and without `mpirun -np 2`.
-Timings are taken with up to `workers` runs at once (one per core), except the overhead and
-MPI rows, which run alone.
+slowest, finest setting at once (`--quick`: a reduced grid, and a
+reference at half the full one's transit times and 1.5 times its timestep factor, still past
+the grid). Also measured: pycal's overhead against bare `lmp`, and the cost per particle-step at
+three resolutions with and without `mpirun -np 2`. Timings are taken with up to `workers` runs
+at once (one per core), except the overhead and MPI rows, which run alone.
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ REFERENCE = {"loading.transit_times": 640, "loading.fast_factor": 1.0,    # one 
              "numerics.timestep_factor": 0.2,
              "numerics.local_damping": 0.0, "numerics.bond_damping": 0.1,
              "numerics.bond_types": 0}          # one type per bond: every bond exact
+# --quick: a reference still past its grid's slowest rate (160) and finest timestep (0.5), at a
+# third of the full reference's steps (small disc: 60,000, not 181,200; 27 s of its 43 s before)
+QUICK_REFERENCE = {**REFERENCE, "loading.transit_times": 320, "numerics.timestep_factor": 0.3}
 RADIUS_SCALES = [1.0, 0.8, 0.65]
 SEEDS = [1, 2, 3]
 
@@ -144,7 +148,7 @@ def bench(study: Study, store: Store, *, quick: bool = False, workers: int | Non
     # the rate family varies transit times: a fixed platen speed would override them
     study = replace(study, specimen=replace(study.specimen, ensemble=1),
                     loading=replace(study.loading, platen_speed_m_s=None))
-    reference = with_fields(study, REFERENCE)
+    reference = with_fields(study, QUICK_REFERENCE if quick else REFERENCE)
     jobs = [("reference", "finest", reference), ("default", "study", study)]
     for family, field, values in families:
         for v in values:

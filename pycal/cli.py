@@ -584,7 +584,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study")
     _add_set(p)
     p.add_argument("--quick", action="store_true",
-                   help="a reduced grid of knobs, on any study (the small disc: about a minute)")
+                   help="a reduced grid of knobs and a cheaper reference, on any study "
+                        "(the small disc: about half a minute)")
     p.add_argument("--workers", type=_count_arg(1), default=None)
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("fit", help="linear response coefficients from a sweep table")

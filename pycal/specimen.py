@@ -226,12 +226,16 @@ def build_packing(spec: Specimen) -> Packing:
 
 
 def packing_path(spec: Specimen, store_root: Path) -> Path:
-    """Where the store keeps a packing: specimens/<its hash>.npz."""
-    return Path(store_root) / "specimens" / f"{specimen_hash(spec)}.npz"
+    """Where a packing is kept: <its hash>.npz under the folder PYCAL_PACKINGS names, else under
+    the store's specimens/. A packing does not depend on the microparameters or the loading,
+    so stores can share one folder of them (the test suite's do: a small disc takes 0.7 s)."""
+    shared = os.environ.get("PYCAL_PACKINGS")
+    folder = Path(shared) if shared else Path(store_root) / "specimens"
+    return folder / f"{specimen_hash(spec)}.npz"
 
 
 def load_packing(spec: Specimen, store_root: Path) -> Packing:
-    """The packing for `spec`, from the cache under `store_root/specimens/` or built now."""
+    """The packing for `spec`, from its cache (`packing_path`) or built now."""
     path = packing_path(spec, store_root)
     folder = path.parent
     if path.exists():

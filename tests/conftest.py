@@ -49,6 +49,18 @@ def write_study(tmp_path: Path, raw: dict, folder: str = "study") -> Path:
     return path
 
 
+@pytest.fixture(scope="session", autouse=True)
+def shared_packings(tmp_path_factory) -> Path:
+    """One packing folder (PYCAL_PACKINGS) for the session's two xdist workers and every store
+    a test makes: a packing depends on its specimen alone, and the suite's stores built 104
+    packings of 54 kinds, 0.6-0.8 s a small one. The runs stay in each test's own store."""
+    base = tmp_path_factory.getbasetemp()
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "packings"
+    root.mkdir(exist_ok=True)
+    os.environ["PYCAL_PACKINGS"] = str(root)
+    return root
+
+
 @pytest.fixture(scope="session")
 def store_root(tmp_path_factory) -> Path:
     """The session store. Under pytest-xdist (`make test` runs two workers, one test file each

@@ -166,6 +166,10 @@ def test_bench_quick_measures_every_family_against_its_reference(store_root, sma
     assert families >= {"reference", "default", "transit times", "timestep factor",
                         "local damping", "bond damping", "bond types", "resolution"}
     ref = next(r for r in rows if r["family"] == "reference")
+    # the reference is slower and finer than every point of the rate and timestep grids: it
+    # takes more steps than any of them (a reference inside its grid would not be one)
+    grid = [int(r["steps"]) for r in rows if r["family"] in ("transit times", "timestep factor")]
+    assert int(ref["steps"]) > max(grid), (ref["steps"], grid)
     for r in rows:
         if r["status"] == "ok" and r["family"] != "resolution":
             expected = abs(float(r["peak_load_kN"]) - float(ref["peak_load_kN"])) / float(

@@ -59,3 +59,17 @@ def test_seed_1_s_packing_is_the_recorded_one_to_the_bit(deck, store):
     for a in (packing.x_m, packing.r_m, packing.bonds):
         h.update(np.ascontiguousarray(a).tobytes())
     assert h.hexdigest() == DIGESTS[deck]
+
+
+def test_a_packing_is_kept_where_pycal_packings_names_else_in_the_store(tmp_path, monkeypatch):
+    """PYCAL_PACKINGS names a folder of packings that several stores share (the suite's stores
+    do, tests/conftest.py); unset, a store keeps its packings under specimens/."""
+    spec = SHIPPED["small"].specimen
+    monkeypatch.setenv("PYCAL_PACKINGS", str(tmp_path / "shared"))
+    load_packing(spec, tmp_path / "a")
+    assert len(list((tmp_path / "shared").glob("*.npz"))) == 1
+    assert not (tmp_path / "a").exists()
+    monkeypatch.delenv("PYCAL_PACKINGS")
+    load_packing(spec, tmp_path / "b")
+    assert [p.name for p in (tmp_path / "b" / "specimens").glob("*.npz")] == [
+        p.name for p in (tmp_path / "shared").glob("*.npz")]
