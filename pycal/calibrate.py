@@ -343,13 +343,15 @@ class Calibration:
         x0 = study.initial.as_dict()
         if study.calibration.local_slopes:
             # the slopes the intervals stand on, measured round the estimate itself
-            centre_steps = {p: v / 2 for p, v in centre_steps.items()}
+            last_steps = centre_steps
+            centre_steps = {p: v * study.calibration.local_slopes_step
+                            for p, v in last_steps.items()}
             try:
                 fit_used = self._sweep(best.x, centre_steps)
             except StudyError as exc:
                 self.notes.append(f"the sweep round the estimate could not be fitted "
                                   f"({exc.message}); the intervals use the last fit's slopes")
-                centre_steps = {p: v * 2 for p, v in centre_steps.items()}
+                centre_steps = last_steps
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above
         held = lab.measure("holdout", best.x, "holdout",

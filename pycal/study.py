@@ -244,7 +244,11 @@ class Calibration:
     design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "
                       "+-D; a slope counts at |t| >= 2)", "", choices=DESIGNS)
     local_slopes: bool = key(False, "the intervals from a last sweep round the estimate itself "
-                             "(half the steps)", "", boolean=True)
+                             "(its steps: local_slopes_step)", "", boolean=True)
+    local_slopes_step: float = key(0.5, "that sweep's steps over the last sweep's (1: the same; "
+                                   "wider steps measure the slopes against the packings' noise "
+                                   "more sharply, over more of a curved response)", "-",
+                                   positive=True, hi=2)
     compliance: str = key("given", "given: the splitting test's "
                           "loading.machine_compliance_mm_per_kN as written; fit: calibrated, so "
                           "the crosshead's displacement at peak is met (needs target."
@@ -951,9 +955,12 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
 
     steps, fixed = _steps_and_fixed(path, raw, file_raw, initial)
     constraints = _constraints(path, raw.get("constraints"))
+    calibration = _section(path, "calibration", raw.get("calibration"))
+    if "local_slopes_step" in (raw.get("calibration") or {}) and not calibration.local_slopes:
+        raise StudyError(path, "calibration.local_slopes_step", "has no sweep to set: it is the "
+                         "steps of the sweep round the estimate, which needs local_slopes: true")
     study = Study(path=path, name=name, numerics=numerics, initial=initial, steps=steps,
-                  fixed=fixed, constraints=constraints,
-                  calibration=_section(path, "calibration", raw.get("calibration")), **own)
+                  fixed=fixed, constraints=constraints, calibration=calibration, **own)
     predicted = (_predictions(path, raw["predict"], set(tests)) if "predict" in raw else {})
     # each test is a study of its own (the shared sections with its scene, specimen, loading
     # and target), named STUDY.TEST; the study itself carries the first test's

@@ -265,15 +265,16 @@ def test_cli_calibrate_with_require_valid_exits_1_on_an_invalid_estimate(tmp_pat
 @pytest.mark.slow
 def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     """calibration.local_slopes: after the estimate, one more sweep round the estimate itself
-    (half the steps), and the intervals stand on it: the last fit is centred on the verified
-    point, its steps are half the sweep's, and the intervals are centred on the estimate."""
+    (local_slopes_step times the steps, 0.75 here), and the intervals stand on it: the last fit
+    is centred on the verified point, its steps are 0.75 of the sweep's, and the intervals are
+    centred on the estimate. Unset, the step is half (a study without the key)."""
     # 2 packings, not the quick study's 4: the claim is where the last sweep is centred and how
     # wide its steps are, which the packings do not change (at 4 it took 76 s in the suite)
     raw = _quick_on_two()
     raw["calibration"] = {**raw.get("calibration", {}), "local_slopes": True, "iterations": 0}
-    path = tmp_path / "local" / "study.yaml"
-    path.parent.mkdir()
-    path.write_text(yaml.safe_dump(raw))
+    assert load_study(write_study(tmp_path, raw, "half")).calibration.local_slopes_step == 0.5
+    raw["calibration"]["local_slopes_step"] = 0.75
+    path = write_study(tmp_path, raw, "local")
     cal = Calibration(load_study(path), store, workers=2, progress=False)
     summary = cal.run()
     first_centre, first_steps = cal.fits[0][0], cal.fits[0][1]
@@ -281,8 +282,8 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     assert len(cal.fits) == 2
     assert last_centre == summary["estimate"]
     for p in ("E_c", "sigma_c"):
-        # the jump rescales E_c and sigma_c steps with their centre: half of those
-        assert last_steps[p] == pytest.approx(first_steps[p] / 2, rel=1e-12)
+        # the jump rescales E_c and sigma_c steps with their centre: 0.75 of those
+        assert last_steps[p] == pytest.approx(first_steps[p] * 0.75, rel=1e-12)
         interval = summary["interval"][p]
         if interval is not None:      # log-space: centred in ratio (its geometric mean)
             assert math.sqrt(interval[0] * interval[1]) == pytest.approx(

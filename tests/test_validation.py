@@ -122,6 +122,12 @@ CASES = {
                              "target.displacement", "one of specimen, platens"),
     "require_valid not a flag": (_set(["calibration", "require_valid"], "yes please"),
                                  "calibration.require_valid", "true or false"),
+    "local slopes' step without local slopes": (
+        _set(["calibration", "local_slopes_step"], 1.0), "calibration.local_slopes_step",
+        "needs local_slopes: true"),
+    "local slopes' step past two": (
+        _set(["calibration"], {"local_slopes": True, "local_slopes_step": 2.5}),
+        "calibration.local_slopes_step", "2"),
     "ensemble of zero": (_set(["specimen", "ensemble"], 0), "specimen.ensemble", "at least 1"),
     "target list of one": (_set(["target", "peak_load_kN"], [27.0]), "target.peak_load_kN",
                            "at least two"),
