@@ -2,15 +2,14 @@
 
 Families (one knob varied, the others at the study's defaults): loading rate (transit times to
 the expected peak; a study with a fixed platen speed is benched at the scene's rate), timestep
-factor,
-Cundall local damping, bond (viscous) damping, bond-type binning, and particle resolution
-(radius scale at fixed disc size, a new packing per scale, three packing seeds each, so the
-resolution error is told apart from packing scatter). The reference is every knob at its
-slowest, finest setting at once (`--quick`: a reduced grid, and a
-reference at half the full one's transit times and 1.5 times its timestep factor, still past
-the grid). Also measured: pycal's overhead against bare `lmp`, and the cost per particle-step at
-three resolutions with and without `mpirun -np 2`. Timings are taken with up to `workers` runs
-at once (one per core), except the overhead and MPI rows, which run alone.
+factor, Cundall local damping, bond (viscous) damping, bond-type binning, and particle
+resolution (radius scale at fixed disc size, a new packing per scale, three packing seeds each,
+so the resolution error is told apart from packing scatter). The reference is every knob at its
+slowest, finest setting at once (`--quick`: a reduced grid, and a reference at half the full
+one's transit times and 1.5 times its timestep factor, still past the grid). Also measured:
+pycal's overhead against bare `lmp`, and the cost per particle-step at three resolutions with
+and without `mpirun -np 2`. Timings are taken with up to `workers` runs at once (one per core),
+except the overhead and MPI rows, which run alone.
 """
 
 from __future__ import annotations

@@ -127,7 +127,7 @@ CASES = {
         "needs local_slopes: true"),
     "local slopes' step past two": (
         _set(["calibration"], {"local_slopes": True, "local_slopes_step": 2.5}),
-        "calibration.local_slopes_step", "2"),
+        "calibration.local_slopes_step", "at most 2"),
     "ensemble of zero": (_set(["specimen", "ensemble"], 0), "specimen.ensemble", "at least 1"),
     "target list of one": (_set(["target", "peak_load_kN"], [27.0]), "target.peak_load_kN",
                            "at least two"),
