@@ -349,8 +349,11 @@ class Calibration:
             try:
                 fit_used = self._sweep(best.x, centre_steps)
             except StudyError as exc:
+                hint = (" (calibration.local_slopes_step sets that sweep's steps)"
+                        if exc.key.startswith("steps.") else "")
                 self.notes.append(f"the sweep round the estimate could not be fitted "
-                                  f"({exc.message}); the intervals use the last fit's slopes")
+                                  f"({exc.message}{hint}); the intervals use the last fit's "
+                                  "slopes")
                 centre_steps = last_steps
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
         # 5. held out: fresh packings, never used above

@@ -45,12 +45,13 @@ def design(center: dict, steps: dict, swept: list[str],
 
 
 def check_design(study: Study, points: list[dict]) -> None:
-    """Refuse a design whose X0 - 2 dX leaves the physical range."""
+    """Refuse a design with a point outside the physical range (the paper design's lowest is
+    X0 - 2 dX, the cheap one's X0 - dX)."""
     for x in points:
         for p, v in x.items():
             if (p != "mu" and v <= 0) or (p == "mu" and v < 0):
-                raise StudyError(study.path, f"steps.{p}", f"X0 - 2 dX reaches {v:g}, outside "
-                                 f"the physical range of {p}: use a smaller step")
+                raise StudyError(study.path, f"steps.{p}", f"the sweep reaches {p} = {v:g}, "
+                                 f"outside its physical range: use a smaller step")
 
 
 def run_points(study: Study, points: list[dict], store: Store, *, workers: int | None = None,

@@ -176,6 +176,33 @@ def test_missing_study_file(tmp_path, store_root):
     _refused(store_root, ["run", tmp_path / "empty"], "folder without a study.yaml")
 
 
+@pytest.mark.parametrize(("design", "step", "refused"), [
+    ("paper", 15.01, True), ("paper", 14.99, False), ("cheap", 30.01, True),
+    ("cheap", 29.99, False)])
+def test_a_sweep_outside_the_physical_range_is_refused_before_any_run(tmp_path, store_root,
+                                                                      design, step, refused):
+    """sigma_c starts at 30: the paper design's lowest point is 30 - 2 step, the cheap one's
+    30 - step, and a point at or below 0 is refused (exit 2, naming steps.sigma_c and the value
+    it reaches); just inside, the study is taken (checked without running it)."""
+    from pycal.study import load_study
+    from pycal.sweep import DESIGN_OFFSETS, check_design
+    from pycal.sweep import design as sweep_design
+
+    path = _study(tmp_path, lambda r: r.update(
+        initial={**r["initial"], "sigma_c": 30.0}, steps={"sigma_c": step},
+        calibration={"design": design}))
+    study = load_study(path)
+    points = sweep_design(study.initial.as_dict(), study.steps, ["sigma_c"],
+                          DESIGN_OFFSETS[design])
+    lowest = 30.0 - (2 if design == "paper" else 1) * step
+    assert min(x["sigma_c"] for x in points) == pytest.approx(lowest, rel=1e-12)
+    if refused:
+        _refused(store_root, ["calibrate", path], str(path), "steps.sigma_c",
+                 f"sigma_c = {lowest:g}", "outside its physical range")
+    else:
+        check_design(study, points)         # taken: no StudyError
+
+
 def test_target_missing_for_optimize(tmp_path, store_root):
     path = _study(tmp_path, _drop(["target"]))
     _refused(store_root, ["optimize", path, "--fit", tmp_path / "fit.json"], "target",
