@@ -1,6 +1,6 @@
-"""Shared fixtures: one run store per test session (per pytest-xdist worker), and the small disc
-run once; the one reader of a run's curve.csv by its column names; and the heavy test files
-first, so that two workers finish together."""
+"""Shared fixtures: one run store per test session (per pytest-xdist worker), one packing folder
+for the whole session, and the small disc run once; the one reader of a run's curve.csv by its
+column names; and the heavy test files first, so that two workers finish together."""
 
 from __future__ import annotations
 
