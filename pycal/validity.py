@@ -127,10 +127,10 @@ def split_through_mm(cracks: np.ndarray, disc_radius_mm: float, rules: Rules = R
     """The displacement at which the broken bonds in the loaded diameter's band (|x| <
     diameter_band_ratio R) first fill split_coverage of its slices, the same count as the
     split rule of `assess`; None if they never do."""
-    band = cracks[np.argsort(cracks[:, 2], kind="stable")] if len(cracks) else cracks
-    band, slices = _diameter_slices(band, disc_radius_mm, rules)
+    band, slices = _diameter_slices(cracks, disc_radius_mm, rules)
+    order = np.argsort(band[:, 2], kind="stable")        # in the order they broke
     seen: set = set()
-    for s, d in zip(slices, band[:, 2], strict=True):
+    for s, d in zip(slices[order], band[order, 2], strict=True):
         seen.add(int(s))
         if len(seen) / rules.split_slices >= rules.split_coverage:
             return float(d)
