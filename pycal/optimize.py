@@ -184,10 +184,11 @@ def q95(dof: float) -> float:
     Z95 when the se is known (dof infinite). An se measured on n packings has n - 1: with 4,
     the mean lies within 1.96 se only 86 % of the time, within 3.18 se 95 %."""
     # scipy imported where it is used (here, and in solve for scipy.optimize): scipy.stats
-    # alone took 0.7 s of every `pycal` start, though only a calibration's intervals need it
-    from scipy.stats import t as student_t
+    # took 0.7 s of every `pycal` start, and 0.6 s of every calibration after scipy.special;
+    # its t.ppf is special.stdtrit, so this is the same number to the bit
+    from scipy.special import stdtrit
 
-    return Z95 if math.isinf(dof) else float(student_t.ppf(0.975, max(dof, 1.0)))
+    return Z95 if math.isinf(dof) else float(stdtrit(max(dof, 1.0), 0.975))
 
 
 def packings_dof(n: int) -> float:

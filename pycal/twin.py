@@ -78,18 +78,19 @@ COMPRESSION = (DECKS / "small-compression" / "study.yaml",
                ("peak_stress_MPa", "youngs_modulus_GPa", "poisson_ratio"), 8)
 
 
-# the test suite's twins (tests/test_joint.py): the same secret parameters at about a third of
-# the wall: the cheap sweep design (X0 +- one step: 9 state points, not 17), the rectangle at 80
-# transit times, not 160 (its truth too, so the twin stays one model), and an X0 nearer the
+# the test suite's twins (tests/test_joint.py): the same secret parameters at about a fifth of
+# the wall: the cheap sweep design (X0 +- one step: 9 state points, not 17), the rectangle at 40
+# transit times, not 160 (its truth too, so the twin stays one model; 90 of its 92 runs are
+# quasi-static, 92 at 80, and the two twins took 58 s alone, 91 s at 80), and an X0 nearer the
 # truth in kn_ks and tau_c (7 % and 9 % off, not 17 % and 32 %; the jump finds E_c's and the
 # strengths' scale either way), from which the first estimate holds every interval on the truth
-# with no iteration: 131 runs for the joint twin, where the far X0 took a failed secant step
+# with no iteration: 130 runs for the joint twin, where the far X0 took a failed secant step
 # and a finer sweep (212); docs/limits.md gives the figures
 SUITE_SHARED = {**SMALL_SHARED,
                 "initial": {"E_c": 9.5, "kn_ks": 1.4, "mu": 1.0, "sigma_c": 31.0, "tau_c": 60.0},
                 "calibration": {**SMALL_SHARED["calibration"], "design": "cheap",
                                 "iterations": 0}}
-SUITE_COMPRESSION = (*COMPRESSION, {"transit_times": 80.0})
+SUITE_COMPRESSION = (*COMPRESSION, {"transit_times": 40.0})
 
 
 def small_twins(folder: Path, store: Store, workers: int | None = None,

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +26,14 @@ TRUTH = {"E_c": 6.0, "kn_ks": 1.2, "mu": 1.0, "sigma_c": 22.0, "tau_c": 40.0}
 RESPONSES = ("peak_load_kN", "peak_displacement_mm")
 
 
+# decks/small at 40 transit times at one speed (TWIN_LOADING), not 160 at two: the twins below
+# claim how a calibration goes, with truth and twin in one model (a third of the steps)
+TWIN_LOADING = {"transit_times": 40.0, "fast_factor": 1.0}
+
+
 def _twin_study(tmp_path, target, steps, name="twin", **extra):
     raw = yaml.safe_load(SMALL.read_text())
+    raw["loading"].update(extra.pop("loading", TWIN_LOADING))
     raw.update(name=name, steps=steps, target=target,
                calibration={"iterations": 4, "tolerance_percent": 2.0,
                             **extra.pop("calibration", {})})
@@ -41,7 +48,8 @@ def _twin_study(tmp_path, target, steps, name="twin", **extra):
 
 
 def _single_truth(store):
-    truth = run_study(load_study(SMALL).with_microparameters(**TRUTH), store)
+    study = load_study(SMALL).with_microparameters(**TRUTH)
+    truth = run_study(replace(study, loading=replace(study.loading, **TWIN_LOADING)), store)
     assert truth["status"] == "ok"
     return {r: truth[r] for r in RESPONSES}
 
@@ -71,8 +79,9 @@ def test_twin_experiment_recovers_the_target(tmp_path, store):
 
 @pytest.mark.slow
 def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
-    """At a tolerance of 0.2 % the first estimate is not good enough (0.41 % off on this one
-    packing, the target's own; 0.5 % held before the jump kept the stepless tau_c at its 300):
+    """At a tolerance of 0.2 % the first estimate is not good enough (0.82 % off on this one
+    packing, the target's own, at TWIN_LOADING; 0.41 % at the deck's loading, and 0.5 % held
+    before the jump kept the stepless tau_c at its 300; the best, a secant step, 0.05 %):
     the secant iterations must then find a better point, and the history must show it (errors
     recomputed)."""
     target = _single_truth(store)
@@ -141,8 +150,10 @@ def test_a_calibration_that_cannot_go_on_exits_1_with_one_line_and_keeps_its_run
     1, not 2, with one line naming where it stopped, and a report of the run it made, which
     stays in the store."""
     target = _single_truth(Store(store_root))
+    # the deck's own loading: at TWIN_LOADING's one slow speed the discs stay on, the runs are
+    # only too fast for quasi-static, and the sweep cannot be fitted
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="apart",
-                       initial={"tau_c": 0.01})
+                       initial={"tau_c": 0.01}, loading={})
     proc = pycal("calibrate", path)
     assert proc.returncode == 1, proc.stderr
     lines = proc.stderr.strip().splitlines()
@@ -292,20 +303,27 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
 
 
 def _quick_on_two() -> dict:
-    """decks/quick on 2 packings (the tests below claim what the packings do not change)."""
+    """decks/quick on 2 packings and bare jaws, loaded at 40 transit times at one speed, not
+    160 at two: the tests below claim what neither the packings nor the bearings change (how
+    a calibration goes on, what it computes from its runs), and a run takes about a third of
+    the time. At one speed: four times faster until the switch, 40 transit times left 3 of
+    the 5 sweep points not quasi-static, and the sweep could not be fitted."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     raw["specimen"]["ensemble"] = 2
+    loading = {k: v for k, v in raw["loading"].items() if k != "strip"}
+    raw["loading"] = {**loading, "platens": "jaws", "transit_times": 40.0, "fast_factor": 1.0}
     return raw
 
 
 def _predicting_quick(tmp_path, target_MPa: float, folder: str):
     """decks/quick on 2 packings with a direct tension prediction of the small rectangle (3
-    packings)."""
+    packings) at 40 transit times, not the deck's 160: what is claimed is the prediction's
+    arithmetic, and its 11 runs took 18.9 s of run wall at 160 (about 15,300 steps a run)."""
     raw = _quick_on_two()
     tension = yaml.safe_load((SMALL.parent.parent / "small-tension" / "study.yaml").read_text())
     raw["predict"] = {"tension": {
         "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 3},
-        "loading": tension["loading"],
+        "loading": {**tension["loading"], "transit_times": 40.0},
         "target": {"tensile_strength_MPa": target_MPa, "source": "a made-up value"}}}
     return write_study(tmp_path, raw, folder)
 
@@ -370,18 +388,10 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 
 
 def _tiny_quick(tmp_path, folder: str):
-    """decks/quick on 2 packings and bare jaws with sigma_c alone free, the cheap design and no
-    iteration: a whole calibration (jump, sweep, estimate, verification, hold-out) in about 15
-    small-disc runs, loaded at 40 transit times at one speed, not 160 at two (whether a run is
-    quasi-static does not matter to whether it is reproducible)."""
+    """_quick_on_two with sigma_c alone free, the cheap design and no iteration: a whole
+    calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs."""
     raw = _quick_on_two()
     raw["steps"] = {"sigma_c": raw["steps"]["sigma_c"]}
-    # at one speed: four times faster until the switch, 40 transit times left 3 of the 5 sweep
-    # points not quasi-static, and the sweep could not be fitted
-    # bare jaws, not the quick study's strips: a third less time a run (reproducibility does not
-    # depend on the bearings)
-    loading = {k: v for k, v in raw["loading"].items() if k != "strip"}
-    raw["loading"] = {**loading, "platens": "jaws", "transit_times": 40.0, "fast_factor": 1.0}
     raw["calibration"] = {**raw.get("calibration", {}), "design": "cheap", "iterations": 0}
     return write_study(tmp_path, raw, folder)
 

@@ -185,7 +185,7 @@ def test_pinning_says_a_slope_the_fit_cut_for_noise_is_not_known_to_be_zero(rule
 
 @pytest.fixture(scope="module")
 def twins(tmp_path_factory, store):
-    # the suite's twins: the cheap design and the rectangle at 80 transit times (pycal/twin.py);
+    # the suite's twins: the cheap design and the rectangle at 40 transit times (pycal/twin.py);
     # benchmarks/twins.py runs the full ones (docs/limits.md has both)
     paths = small_twins(tmp_path_factory.mktemp("twins"), store, workers=2, suite=True)
     return {name: Calibration(load_study(p), store, workers=2, progress=False).run()
@@ -212,7 +212,7 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     assert s["identified"]["E_c"] and s["identified"]["kn_ks"], s["pinning"]
     lo, hi = s["interval"]["E_c"]
     assert lo <= SMALL_TRUTH["E_c"] <= hi, (s["interval"]["E_c"], s["estimate"]["E_c"])
-    # measured on 8 compression packings: kn_ks 1.36 [1.106, 1.673] holds the truth 1.5 (the
+    # measured on 8 compression packings: kn_ks 1.344 [1.084, 1.666] holds the truth 1.5 (the
     # full twin, linear intervals then: 1.338 [1.072, 1.604]); on 4 the full twin's was 1.308
     # [1.172, 1.445], since packings 1-4 read a higher Poisson's ratio at a given kn_ks than
     # the truth's 8 and spread less than the population (docs/limits.md)
@@ -232,9 +232,9 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     """Splitting and compressive strength respond to sigma_c and tau_c in nearly one ratio at
     beta 1 (LAMMPS BPM breaks a bond on the sum of its tension, shear and bending shares): the
     weakest direction of the joint fit is their contrast, and tau_c's interval is the widest.
-    Measured on the suite's twin: the weakest direction -0.14 E_c + 0.94 sigma_c - 0.31 tau_c,
-    its singular value 16.2 % of the strongest (0.0516 of 0.319); intervals (log half-widths)
-    E_c +-19 %, kn_ks +-21 %, sigma_c +-35 %, tau_c +-52 %, all holding the truth. The full
+    Measured on the suite's twin: the weakest direction -0.21 E_c + 0.87 sigma_c - 0.44 tau_c,
+    its singular value 18.2 % of the strongest (0.0577 of 0.3175); intervals (log half-widths)
+    E_c +-19 %, kn_ks +-22 %, sigma_c +-30 %, tau_c +-52 %, all holding the truth. The full
     twin (paper design, 160 transit times) reads 7.2 % (0.0267 of 0.369); it read 10.3 % at
     04603d6, to the last bit on every machine and store order tried (docs/limits.md). When the
     UCS was read off the columns of a split specimen it was 1.7 %, and neither strength was
@@ -244,9 +244,10 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     w = {p: _weight(weakest["combination"], p) for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
     assert w["sigma_c"] * w["tau_c"] < 0, weakest              # a contrast of the two
     assert min(abs(w["sigma_c"]), abs(w["tau_c"])) > max(abs(w["E_c"]), abs(w["kn_ks"])), w
-    # below 20 %: measured 16.2 %; it read 17.9 % at f99c8e1, before the two-speed decks
-    # (1a0f89c) and the gauge rule re-ran every run, so a change of the decks moves it by
-    # about 2 points, the room left
+    # below 20 %: measured 18.2 %. The rectangle's rate moves it by the packings' noise: 16.2 %
+    # at 80 transit times, 19.96 % at 60, 19.4 % at 80 with a fast phase x4 to 0.7 (17.9 % at
+    # f99c8e1, before the two-speed decks); a deck change that lifts it past 20 % needs the
+    # twin re-measured, not the bound moved
     assert s["singular_values"][-1] < 0.20 * s["singular_values"][0]
     for p in ("sigma_c", "tau_c"):
         lo, hi = s["interval"][p]
@@ -254,7 +255,7 @@ def test_at_beta_1_the_two_strengths_are_the_least_separable_pair(twins):
     # the intervals are x exp(+- h / x): h / x is half the log of their ratio
     relative = {p: math.log(s["interval"][p][1] / s["interval"][p][0]) / 2
                 for p in ("E_c", "kn_ks", "sigma_c", "tau_c")}
-    assert max(relative, key=relative.get) == "tau_c", relative     # 0.52 against <= 0.35
+    assert max(relative, key=relative.get) == "tau_c", relative     # 0.52 against <= 0.30
 
 
 def _weight(combination: str, p: str) -> float:
@@ -323,11 +324,12 @@ COMPLIANT = _mutated(lambda r: (
              calibration={"compliance": "fit", "design": "cheap", "iterations": 1}),
     r["tests"]["split"]["specimen"].update(ensemble=2),
     r["tests"]["split"]["target"].update(peak_displacement_mm=0.5, displacement="platens"),
-    # the rectangle at 80 transit times, as the suite's twins: what is tested is C's arithmetic
+    # the rectangle at 40 transit times, as the suite's twins: what is tested is C's arithmetic
     # on the curves, which a press that rings (at 160 one of two packings did, near E_c 11)
-    # does not change; at 320 this test took 117 s in the suite, at 80 35 s alone
+    # does not change; at 320 this test took 117 s in the suite, at 80 28.7 s alone, at 40
+    # 26.9 s (its 16 rectangle runs all quasi-static; at 80 15 of 16)
     r["tests"]["press"].update(specimen={**RECT["specimen"], "ensemble": 2},
-                               loading={"transit_times": 80},
+                               loading={"transit_times": 40},
                                target={"youngs_modulus_GPa": 10.0})))
 
 BAD_FIT = {
