@@ -2,7 +2,7 @@
 #   make demo   installs pycal in .venv and calibrates the shipped C35 study
 #   make test   installs pycal with its test extras in .venv, runs the test suite and builds the docs
 #   make test-fast  the edit-test loop: ruff and the suite without the tests marked slow (about
-#               100 seconds on 2 cores)
+#               85 seconds on 2 cores)
 #   make docs   builds the documentation site into site/ (warnings are errors)
 PY      ?= python3
 VENV    := .venv

@@ -306,8 +306,8 @@ def _quick_on_two() -> dict:
     """decks/quick on 2 packings and bare jaws, loaded at 40 transit times at one speed, not
     160 at two: the tests below claim what neither the packings nor the bearings change (how
     a calibration goes on, what it computes from its runs), and a run takes about a third of
-    the time. At one speed: four times faster until the switch, 40 transit times left 3 of
-    the 5 sweep points not quasi-static, and the sweep could not be fitted."""
+    the time. One speed, because at 40 transit times the deck's four-times-faster approach
+    left 3 of the 5 sweep points not quasi-static, and the sweep could not be fitted."""
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     raw["specimen"]["ensemble"] = 2
     loading = {k: v for k, v in raw["loading"].items() if k != "strip"}
