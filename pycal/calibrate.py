@@ -229,6 +229,8 @@ class Calibration:
             raise CalibrationStopped(f"{self.study.name}: the calibration stopped in "
                                      f"{self.phase} after {self.lab.runs} LAMMPS runs: "
                                      f"{exc.key}: {exc.message}") from None
+        finally:
+            self.lab.close()
 
     def _jump_phase(self) -> tuple[Step, dict, dict]:
         """1. The physics jump, on the first packing of the splitting test (the scale is ten
@@ -252,6 +254,9 @@ class Calibration:
                                          + ", ".join(str(current.result.get(k))
                                                      for k in self.lab.jump_keys) + "): "
                                          f"{current.result.get('reason', '')}")
+            # the jump runs one packing at a time: the other core builds the sweep's packings
+            # and the first verification's and held-out check's
+            self.lab.build_ahead("sweep", ("verify", 0), ("holdout", 0))
             self.phase = "the physics jump"
             current = self._jump(current)
         centre = dict(current.x)

@@ -13,14 +13,16 @@ the machine compliance, keeps every step it measured, and judges a step against 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import joint
 from .compliance import check_fit, fitted_compliance, readable
-from .ensemble import valid_count
+from .ensemble import member, seeds, valid_count
 from .optimize import Z95, packings_dof, q95, uncertainty, welch_dof
+from .prefetch import Prefetch
 from .scene import se_key
 from .store import Store
 from .study import Study
@@ -115,6 +117,10 @@ class Lab:
         self.history: list[Step] = []
         self.runs = 0            # LAMMPS runs this calibration started
         self.used: set = set()   # every run it read (started now or found in the store)
+        # packings built ahead on a core the runs leave idle (prefetch.py): on this machine's
+        # pool of two or more workers only (a Dask worker builds its own; one worker is one core)
+        local_cores = workers or os.cpu_count() or 1
+        self.prefetch = Prefetch() if scheduler is None and local_cores > 1 else None
 
     def run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
             record: bool = True, compliance: float | None = None) -> Step:
@@ -192,6 +198,10 @@ class Lab:
         verified one's; None: fitted to this step when calibration.compliance is fit)."""
         cal, batch = self.study.calibration, 0
         while True:
+            # what may come next: this stage's next batch, and after the verification the
+            # held-out check's first
+            self.build_ahead(*([(stage, batch + 1)] if cal.precision_percent else []),
+                             *([("holdout", 0)] if stage == "verify" else []))
             step = self.run(kind, x, plan=self.plan(stage, batch), record=False,
                             compliance=compliance)
             packings = len(step.result.get("seeds") or [])
@@ -204,6 +214,29 @@ class Lab:
             batch += 1
         self.history.append(step)
         return step
+
+    def specimens(self, plan=None) -> list:
+        """The packings a plan runs, every test's in turn (None: each test's ensemble)."""
+        out = []
+        for _, test in self.study.named_tests():
+            offset, count = plan(test) if plan else (0, None)
+            out += [member(test, s).specimen for s in seeds(test, offset, count)]
+        return out
+
+    def build_ahead(self, *stages) -> None:
+        """Queue the packings of `stages` ((stage, batch) pairs for `plan`, or "sweep": each
+        test's ensemble), in the order given, for the builder (none without one)."""
+        if self.prefetch is None:
+            return
+        for stage in stages:
+            plan = None if stage == "sweep" else self.plan(*stage)
+            self.prefetch.hint(self.specimens(plan), self.store.root)
+
+    def close(self, drain: bool = False) -> None:
+        """Stop building ahead (a calibration's end, or its stop); `drain`: once all that was
+        queued is built."""
+        if self.prefetch is not None:
+            self.prefetch.close(drain)
 
     def clearly_misses(self, step: Step) -> bool:
         """Some response's mean is further from its target than the tolerance and is not

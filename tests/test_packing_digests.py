@@ -7,11 +7,15 @@ itself (SHA-256 of the centres, radii and bonds, as stored), not through pycal's
 from __future__ import annotations
 
 import hashlib
+import os
+import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from pycal.specimen import load_packing
+from pycal.prefetch import LOWEST_PRIORITY, Prefetch
+from pycal.specimen import load_packing, packing_path
 from pycal.study import load_study
 
 from .conftest import ROOT
@@ -73,3 +77,38 @@ def test_a_packing_is_kept_where_pycal_packings_names_else_in_the_store(tmp_path
     load_packing(spec, tmp_path / "b")
     assert [p.name for p in (tmp_path / "b" / "specimens").glob("*.npz")] == [
         p.name for p in (tmp_path / "shared").glob("*.npz")]
+
+
+def _arrays(path):
+    z = np.load(path)
+    return [z[k] for k in ("x_m", "r_m", "bonds")]
+
+
+def test_a_packing_built_ahead_is_the_one_a_batch_builds_and_its_builder_yields(tmp_path,
+                                                                              monkeypatch):
+    """The builder (prefetch.py) runs at nice 19, so it takes only a core the runs leave idle;
+    what it builds is the packing a batch would have built, array for array; closed, it stops
+    at once, not after what it was sent."""
+    specs = [replace(SHIPPED["small"].specimen, seed=s) for s in (201, 202)]
+    monkeypatch.setenv("PYCAL_PACKINGS", str(tmp_path / "ahead"))
+    ahead = Prefetch()
+    ahead.hint(specs, tmp_path)
+    ahead.hint(specs, tmp_path)            # queued once
+    assert os.getpriority(os.PRIO_PROCESS, ahead.proc.pid) == LOWEST_PRIORITY
+    paths = [packing_path(s, tmp_path) for s in specs]
+    proc = ahead.proc
+    ahead.close(drain=True)               # once it has built what it was sent
+    assert proc.poll() is not None
+    monkeypatch.setenv("PYCAL_PACKINGS", str(tmp_path / "here"))
+    for spec, path in zip(specs, paths, strict=True):
+        load_packing(spec, tmp_path)
+        for a, b in zip(_arrays(path), _arrays(packing_path(spec, tmp_path)), strict=True):
+            assert np.array_equal(a, b)
+    # closed as soon as it is sent two packings (its start alone takes about 0.5 s): it builds
+    # neither, where a builder left to read to the end of what it was sent would build both
+    monkeypatch.setenv("PYCAL_PACKINGS", str(tmp_path / "cut"))
+    cut = Prefetch()
+    cut.hint([replace(s, seed=s.seed + 10) for s in specs], tmp_path)
+    cut.close()
+    time.sleep(3.0)
+    assert not (tmp_path / "cut").exists()

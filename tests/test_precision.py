@@ -5,6 +5,7 @@ hold-out, sequential batches to a stated precision, and the cheap sweep design w
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -14,6 +15,7 @@ from pycal.calibrate import Calibration
 from pycal.fit import T_MIN, fit_table
 from pycal.lab import BATCH_PACKINGS, Step, half_width_percent
 from pycal.optimize import Z95
+from pycal.specimen import packing_path
 from pycal.study import load_study
 from pycal.sweep import DESIGN_OFFSETS, design
 
@@ -58,6 +60,31 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     peaks = [m["peak_load_kN"] for m in step.result["members"]]
     _assert_stopped_at_the_first_precise_batch(peaks, 30, 16)
     assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
+
+
+def test_a_sequential_verification_has_its_next_batch_and_the_hold_out_s_first_built_ahead(
+        store, tmp_path, monkeypatch):
+    """While a batch runs, the builder (prefetch.py) builds what may come next: the
+    verification's next batch of four and the held-out check's first batch (4 packings, seeds
+    17-20 after the 16 the verification may reach), and nothing further. The measure of the
+    test above (its runs are in the store), again in a packing folder that holds only the
+    packings it ran."""
+    first = _calibration(store, precision_percent=30, max_packings=16)
+    ran = len(first.lab.measure("estimate", first.study.initial.as_dict()).result["members"])
+    first.lab.close()
+
+    def path(seed):
+        return packing_path(replace(first.study.specimen, seed=seed, ensemble=1), store.root)
+
+    ran_paths = [path(s) for s in range(1, ran + 1)]
+    monkeypatch.setenv("PYCAL_PACKINGS", str(tmp_path))
+    for p in ran_paths:
+        shutil.copy(p, path(1).parent)
+    cal = _calibration(store, precision_percent=30, max_packings=16)
+    cal.lab.measure("estimate", cal.study.initial.as_dict())
+    cal.lab.close(drain=True)            # everything it was sent, built
+    expected = {*range(1, min(ran + BATCH_PACKINGS, 16) + 1), *range(17, 21)}
+    assert {s for s in range(1, 41) if path(s).exists()} == expected
 
 
 def test_sequential_verification_stops_at_the_first_batch_that_clearly_misses(store):
