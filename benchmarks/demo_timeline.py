@@ -23,7 +23,7 @@ def runs(store: Path) -> list[tuple[float, float, float]]:
     """(start, end, wall_s) of every run in the store, by start."""
     out = []
     for result in store.glob("*/result.json"):
-        decks = [p for p in result.parent.glob("in.*")]
+        decks = list(result.parent.glob("in.*"))
         if not decks:
             continue
         wall = json.loads(result.read_text()).get("wall_s") or 0.0

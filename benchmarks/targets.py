@@ -63,6 +63,7 @@ def main() -> None:
         start = time.perf_counter()
         if args.jump_only:
             best = cal._jump_phase()[0]
+            cal.lab.close()      # no sweep follows: the packings built ahead for it are moot
             wall = time.perf_counter() - start
             runs = ", ".join(f"{s.result.get('peak_load_kN') or 0:.1f} / "
                              f"{s.result.get('peak_displacement_mm') or 0:.3g}"

@@ -44,6 +44,8 @@ class Prefetch:
 
     def hint(self, specs, store_root: Path) -> None:
         """Queue every packing of `specs` not yet in the store and not queued before."""
+        if self.off:
+            return
         lines = []
         for spec in specs:
             path = packing_path(spec, store_root)
@@ -51,7 +53,7 @@ class Prefetch:
                 continue
             self.sent.add(path)
             lines.append(json.dumps({"root": str(store_root), "specimen": asdict(spec)}) + "\n")
-        if not lines or self.off:
+        if not lines:
             return
         if self.proc is None:
             # silent: a packing it cannot build, its batch builds and reports
@@ -83,6 +85,8 @@ class Prefetch:
             pass
         self.proc.wait()
         self.proc = None
+        self.sent.clear()           # what it was sent and did not build, a next builder gets
+        atexit.unregister(self.close)
 
 
 def main() -> int:
