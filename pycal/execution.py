@@ -34,8 +34,8 @@ def check_scheduler(address: str, timeout_s: float) -> None:
 
 def build_packings(specs: set, store: Store, workers: int) -> None:
     """Build each packing not yet in the store once, before the runs, in `workers` processes
-    (a C35 packing takes 2.2 s of Python, 2.9 s before its relaxation summed its pushes with
-    one bincount: the demo's 68 packings take 146 s one at a time)."""
+    (a C35 packing takes 1.5-1.7 s of Python: 2.2 s before its relaxation went column by
+    column, 2.9 s before it summed its pushes with one bincount)."""
     missing = sorted((s for s in specs if not packing_path(s, store.root).exists()),
                      key=lambda s: s.seed)
     if len(missing) > 1 and workers > 1:

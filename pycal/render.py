@@ -225,7 +225,8 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "jaw_radius_m": jaw_radius_m,
         "jaw_top_centre_m": jaw_top, "jaw_bottom_centre_m": jaw_bottom,
-        "bond_coeffs": [asdict(t) for t in types], "thickness_m": packing.thickness_m,
+        "bond_coeffs": [dict(vars(t)) for t in types],  # asdict: 0.03 s of deep copies
+        "thickness_m": packing.thickness_m,
         "radius_min_m": float(packing.r_m.min()),
         "platen_top_m": float(np.max(y[touching] + packing.r_m[touching])),
         "platen_bottom_m": float(np.min(y[touching] - packing.r_m[touching])),
@@ -296,7 +297,7 @@ def scene_context(study: Study, packing: Packing, deck_name: str) -> dict:
     return {
         "pycal_version": __version__, "name": study.name, "deck_name": deck_name,
         "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
-        "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+        "bonds": int(len(packing.bonds)), "bond_coeffs": [dict(vars(t)) for t in types],
         "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
         "skin_m": 0.3 * float(packing.r_m.min()),
         "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,

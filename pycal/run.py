@@ -265,7 +265,9 @@ def _read_dump_blocks(path: Path):
             while not lines[j].startswith("ITEM: ENTRIES") and not lines[j].startswith(
                     "ITEM: ATOMS"):
                 j += 1
-            rows = np.array([[float(v) for v in ln.split()] for ln in lines[j + 1:j + 1 + n]])
+            # one split of the block's text: the same doubles as float() of each field (both
+            # round correctly), at a fifth of the time
+            rows = np.array(" ".join(lines[j + 1:j + 1 + n]).split(), dtype=np.float64)
             yield step, rows.reshape(n, -1) if n else np.empty((0, 0))
             i = j + 1 + n
         else:

@@ -122,44 +122,54 @@ def _draw_radii(rng, spec: Specimen) -> np.ndarray:
     return r[:n]
 
 
-def _inside(x, rs, outline):
+def _inside(x, y, rs, outline):
     """Particles moved back inside the outline: ("disc", R) or ("rectangle", W / 2, H / 2)."""
     if outline[0] == "rectangle":
-        half = np.array(outline[1:])
-        return np.clip(x, -(half - rs[:, None]), half - rs[:, None])
-    rad = np.linalg.norm(x, axis=1)
+        half_w, half_h = outline[1], outline[2]
+        return np.clip(x, -(half_w - rs), half_w - rs), np.clip(y, -(half_h - rs), half_h - rs)
+    rad = np.sqrt(x * x + y * y)
     out = rad + rs > outline[1]
-    x = x.copy()
-    x[out] *= ((outline[1] - rs[out]) / rad[out])[:, None]
-    return x
+    pull = (outline[1] - rs[out]) / rad[out]
+    x, y = x.copy(), y.copy()
+    x[out] *= pull
+    y[out] *= pull
+    return x, y
 
 
 def _relax(x, r, outline):
-    """Grow from 60 % size to full size while projecting overlapping pairs apart."""
+    """Grow from 60 % size to full size while projecting overlapping pairs apart.
+
+    The coordinates go column by column (x, y), not as (n, 2) rows: the same arithmetic in the
+    same order, so every packing is the same to the last bit, at two thirds of the time (a C35
+    disc 2.3 -> 1.7 s; sqrt(dx^2 + dy^2) is what the norm over a row of two computed)."""
     n = len(r)
     reach = 2.0 * r.max()
+    xy = np.ascontiguousarray(x)
     for it in range(GROWTH_ITERATIONS):
         scale = min(1.0, 0.6 + 0.8 * it / GROWTH_ITERATIONS)
         rs = r * scale
-        pairs = _tree(x).query_pairs(reach * scale, output_type="ndarray")
+        pairs = _tree(xy).query_pairs(reach * scale, output_type="ndarray")
+        px, py = xy[:, 0], xy[:, 1]
         i, j = pairs[:, 0], pairs[:, 1]
-        d = x[j] - x[i]
-        dist = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
-        overlap = rs[i] + rs[j] - dist
-        hit = overlap > 0
-        i, j, d, dist, overlap = i[hit], j[hit], d[hit], dist[hit], overlap[hit]
-        push = (d / dist[:, None]) * (0.5 * overlap)[:, None]
-        w = (rs[j] ** 2 / (rs[i] ** 2 + rs[j] ** 2))[:, None]   # the smaller disc moves more
+        dx, dy = px[j] - px[i], py[j] - py[i]
+        dist = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-12)
+        ri, rj = rs[i], rs[j]
+        overlap = ri + rj - dist
+        hit = np.flatnonzero(overlap > 0)
+        i, j, dx, dy, dist, overlap, ri, rj = (
+            a[hit] for a in (i, j, dx, dy, dist, overlap, ri, rj))
+        half = 0.5 * overlap
+        push_x, push_y = (dx / dist) * half, (dy / dist) * half
+        w = rj**2 / (ri**2 + rj**2)        # the smaller disc moves more
         # half the overlap a pass: under-relaxed, stable. One bincount over i then j adds each
         # disc's pushes in the order two np.add.at calls did, bit for bit, at half their cost
-        moves = np.concatenate([-push * w, push * (1 - w)])
         ends = np.concatenate([i, j])
-        dx = np.stack([np.bincount(ends, moves[:, 0], n), np.bincount(ends, moves[:, 1], n)],
-                      axis=1)
-        x = _inside(x + dx, rs, outline)
+        move_x = np.bincount(ends, np.concatenate([-push_x * w, push_x * (1 - w)]), n)
+        move_y = np.bincount(ends, np.concatenate([-push_y * w, push_y * (1 - w)]), n)
+        xy = np.stack(_inside(px + move_x, py + move_y, rs, outline), axis=1)
         if scale == 1.0 and (not len(overlap) or overlap.max() < 1e-4 * r.min()):
             break
-    return x
+    return xy
 
 
 def _trim_overlaps(x, r):
@@ -228,7 +238,7 @@ def build_packing(spec: Specimen) -> Packing:
 def packing_path(spec: Specimen, store_root: Path) -> Path:
     """Where a packing is kept: <its hash>.npz under the folder PYCAL_PACKINGS names, else under
     the store's specimens/. A packing does not depend on the microparameters or the loading,
-    so stores can share one folder of them (the test suite's do: a small disc takes 0.7 s)."""
+    so stores can share one folder of them (the test suite's do: a small disc takes 0.5 s)."""
     shared = os.environ.get("PYCAL_PACKINGS")
     folder = Path(shared) if shared else Path(store_root) / "specimens"
     return folder / f"{specimen_hash(spec)}.npz"
@@ -291,6 +301,17 @@ def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondTyp
     n_types = len(rb) if n_types <= 0 else min(n_types, len(rb))
     order = np.argsort(rb, kind="stable")
     type_of = np.empty(len(packing.bonds), dtype=np.int64)
+    if n_types == len(rb) == len(type_of):
+        # a type per bond (the default): each bin holds one bond, whose mean is itself; the
+        # same numbers as the loop below without its 8,000 one-element means (0.1 s a C35
+        # deck, three times a run)
+        type_of[order] = np.arange(1, len(order) + 1)
+        return type_of, [BondType(count=1, rb_m=rb_k, length_m=length_k, area_m2=2 * rb_k * t,
+                                  inertia_m4=(2 * rb_k) ** 3 * t / 12.0, meff_area_m2=meff_k,
+                                  ieff_m4=ieff_k)
+                         for rb_k, length_k, meff_k, ieff_k in zip(
+                             rb[order].tolist(), length[order].tolist(), meff[order].tolist(),
+                             ieff[order].tolist(), strict=True)]
     types = []
     for k, members in enumerate(np.array_split(order, n_types)):
         type_of[members[members < len(type_of)]] = k + 1

@@ -3,6 +3,7 @@ against its analytic value from DESIGN.md's mapping (E_c = 9 GPa, t = 50 mm)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from pycal import mapping
@@ -128,6 +129,28 @@ def test_broken_bonds_are_classified_by_how_they_were_loaded(tmp_path):
         cracks = classify_breaks(folder, study, packing, {"timestep_s": mapping._dt(MICRO, packing),
                                                           "platen_speed_m_s": 1.0})
         assert len(cracks) == 1 and cracks[0, 3] == mode, (scenario, cracks)
+
+
+def test_a_dump_block_reads_the_doubles_float_reads(tmp_path):
+    """The snapshots the crack maps classify from: every field the double Python's float()
+    makes of it, to the bit (17 significant digits, a subnormal, a signed zero), in rows of the
+    block's width, and an empty block as no rows."""
+    from pycal.run import _read_dump_blocks
+
+    header = ("ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{n}\nITEM: BOX BOUNDS ff ff pp\n"
+              "-8e-02 8e-02\n-8e-02 8e-02\n-2e-03 2e-03\nITEM: ENTRIES c_a[1] c_a[2] c_b[1]\n")
+    rows = [["677", "806", "0.10000000000000000555"], ["1", "2", "-3.4e-310"],
+            ["3", "4", "-0"], ["5", "6", "1.2345678901234567e+08"]]
+    text = header.format(step=0, n=4) + "".join(" ".join(r) + " \n" for r in rows)
+    text += header.format(step=300, n=0)
+    path = tmp_path / "bonds.dump"
+    path.write_text(text)
+    blocks = list(_read_dump_blocks(path))
+    assert [step for step, _ in blocks] == [0, 300]
+    expected = np.array([[float(v) for v in r] for r in rows])
+    assert blocks[0][1].shape == (4, 3)
+    assert blocks[0][1].tobytes() == expected.tobytes()
+    assert blocks[1][1].size == 0
 
 
 def test_discs_pressed_into_a_packing_strip_carry_the_winkler_stiffness(tmp_path):
