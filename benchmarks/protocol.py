@@ -51,12 +51,6 @@ PROTOCOLS = {
                       "loading.slow_from=0.7"],
     "40, x8 to 0.7": ["loading.transit_times=40", "loading.fast_factor=8",
                       "loading.slow_from=0.7"],
-    # three speeds: from the switch at twice or three times the quasi-static speed until the
-    # damage (0.2 % of the bonds broken), then quasi-static
-    "80, x8 to 0.7, x2 to the damage": ["loading.transit_times=80", "loading.fast_factor=8",
-                                        "loading.slow_from=0.7", "loading.middle_factor=2"],
-    "80, x8 to 0.7, x3 to the damage": ["loading.transit_times=80", "loading.fast_factor=8",
-                                        "loading.slow_from=0.7", "loading.middle_factor=3"],
     # the small disc's own rate (decks/small, at its initial values: --deck decks/small --initial)
     "160": ["loading.transit_times=160", "loading.fast_factor=1"],
     "160, x8 to 0.7": ["loading.transit_times=160", "loading.fast_factor=8",

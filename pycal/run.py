@@ -67,8 +67,6 @@ def run_state(study: Study) -> dict:
     loading.pop("machine_compliance_mm_per_kN")     # applied when a run is read, not run
     if loading["grip_length_mm"] is None:           # not a tension test's: keys stay as they were
         loading.pop("grip_length_mm")
-    if loading["middle_factor"] == 1.0:             # two speeds: keys stay as they were
-        loading.pop("middle_factor")
     return {"scene": study.scene, "scene_constants": scene_of(study).constants,
             "specimen": specimen_hash(study.specimen),
             "density_kg_m3": study.specimen.density_kg_m3,
@@ -227,11 +225,6 @@ def _log_facts(folder: Path) -> dict:
                 if m:
                     facts["platen_speed_m_s"], facts["max_displacement_mm"] = map(
                         float, m.groups())
-            elif line.startswith("pycal: middle_from_step"):
-                m = re.match(r"pycal: middle_from_step (\S+) middle_speed_m_s (\S+)", line)
-                if m:
-                    facts["middle_step"] = int(float(m.group(1)))
-                    facts["middle_speed_m_s"] = float(m.group(2))
             elif line.startswith("pycal: slow_from_step"):
                 m = re.match(r"pycal: slow_from_step (\S+) fast_speed_m_s (\S+)", line)
                 if m:
@@ -283,17 +276,10 @@ def _read_dump_blocks(path: Path):
 
 def travel_mm(step: float, facts: dict) -> float:
     """The bearings' travel at `step`: fast_factor times the quasi-static speed up to the switch,
-    the quasi-static speed after it (templates/run.lmp.j2); with three speeds, middle_factor
-    times it from the switch (middle_step) to the damage (switch_step)."""
+    the quasi-static speed after it (templates/run.lmp.j2)."""
     slow = facts["platen_speed_m_s"]
     fast, switch = facts.get("fast_speed_m_s", slow), facts.get("switch_step", float("inf"))
-    if "middle_step" not in facts:
-        return 1e3 * facts["timestep_s"] * (fast * min(step, switch)
-                                            + slow * max(step - switch, 0))
-    start, middle = facts["middle_step"], facts["middle_speed_m_s"]
-    return 1e3 * facts["timestep_s"] * (fast * min(step, start)
-                                        + middle * min(max(step - start, 0), switch - start)
-                                        + slow * max(step - switch, 0))
+    return 1e3 * facts["timestep_s"] * (fast * min(step, switch) + slow * max(step - switch, 0))
 
 
 def classify_breaks(folder: Path, study: Study, packing: Packing, facts: dict) -> np.ndarray:
@@ -439,8 +425,6 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         "platen_speed_m_s": speed, "fast_speed_m_s": facts.get("fast_speed_m_s"),
         "slow_from_mm": (travel_mm(facts["switch_step"], facts)
                          if dt_s and speed and "switch_step" in facts else None),
-        **({"middle_from_mm": travel_mm(facts["middle_step"], facts)}
-           if dt_s and speed and "middle_step" in facts else {}),
         "max_displacement_mm": facts.get("max_displacement_mm"), "wall_s": round(wall_s, 3),
         "steps": facts.get("steps", 0), "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "bond_types": len(ctx["bond_coeffs"]),

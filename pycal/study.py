@@ -115,10 +115,6 @@ class Loading:
     slow_from: float = key(0.7, "the switch: past this fraction of the expected peak's travel, "
                            "or once 0.2 % of the bonds have broken, whichever comes first", "-",
                            lo=0, hi=1)
-    middle_factor: float = key(1.0, "three speeds: from the switch on, this many times the "
-                               "quasi-static speed until 0.2 % of the bonds have broken, the "
-                               "quasi-static speed after (1: two speeds, slow from the switch)",
-                               "-", lo=1)
     drop_fraction: float = key(0.3, "stop once the load fell this far below its maximum", "-",
                                lo=0, hi=1, open_lo=True, open_hi=True)
     max_displacement_mm: float | None = key(None, "... or at this bearing travel; none: ten "

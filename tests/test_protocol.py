@@ -95,38 +95,3 @@ def test_a_given_platen_speed_is_one_speed_unless_a_fast_factor_is_given_too(tmp
     render_deck(study, load_packing(study.specimen, Store(tmp_path / "runs").root), tmp_path)
     deck = (tmp_path / "in.brazilian").read_text()
     assert "fix             to_slow" not in deck and "*time*1.0e3" in deck
-
-
-def test_three_speeds_go_middle_factor_times_slow_from_the_switch_until_the_damage(store):
-    # slow_from 0.3 (before any break, above), then twice the quasi-static speed until more
-    # than 0.2 % of the bonds have broken, then the quasi-static speed
-    study = load_study(SMALL, ["loading.fast_factor=4", "loading.middle_factor=2",
-                               "loading.slow_from=0.3"])
-    result = run_study(study, store)
-    travel = np.loadtxt(Path(result["run_dir"]) / "curve.txt", comments="#", ndmin=2)[:, 0]
-    repeats = np.flatnonzero(np.diff(travel) == 0)     # each phase's last sample, written twice
-    assert len(repeats) == 2, repeats
-    travel = np.delete(travel, repeats + 1)
-    steps = np.diff(travel)
-    slow = steps[-1]
-    # each sample's increment is 4, then 2, then 1 times the slow one (curve.txt's digits: 1e-9)
-    ratios = np.round(steps / slow, 6)
-    assert set(ratios) == {4.0, 2.0, 1.0}, set(ratios)
-    middle_row = int(np.flatnonzero(ratios != 4.0)[0])
-    slow_row = int(np.flatnonzero(ratios == 1.0)[0])
-    assert np.all(ratios[:middle_row] == 4) and np.all(ratios[middle_row:slow_row] == 2)
-    assert np.all(ratios[slow_row:] == 1)
-    assert travel[middle_row] > 0.3 * EXPECTED_MM >= travel[middle_row - 1]
-    every = study.numerics.output_every
-    breaks = np.sort(np.loadtxt(Path(result["run_dir"]) / "broken_bonds.txt", ndmin=2)[:, 2])
-    enough = math.floor(SWITCH_BROKEN_SHARE * result["bonds"]) + 1
-    assert slow_row == math.ceil(breaks[enough - 1] / every), (slow_row, breaks[:enough])
-    # the reader's travel at both switches, and each broken bond's, are the deck's
-    assert math.isclose(result["middle_from_mm"], travel[middle_row], rel_tol=1e-12)
-    assert math.isclose(result["slow_from_mm"], travel[slow_row], rel_tol=1e-12)
-    cracks = np.loadtxt(Path(result["run_dir"]) / "cracks.csv", delimiter=",", skiprows=1,
-                        ndmin=2)
-    steps_of_rows = np.arange(len(travel)) * every
-    late = breaks > middle_row * every
-    assert np.allclose(np.sort(cracks[:, 2])[late],
-                       np.interp(breaks[late], steps_of_rows, travel), rtol=1e-9)
