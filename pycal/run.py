@@ -266,7 +266,7 @@ def _read_dump_blocks(path: Path):
                     "ITEM: ATOMS"):
                 j += 1
             # one split of the block's text: the same doubles as float() of each field (both
-            # round correctly), at a fifth of the time
+            # round correctly), in two thirds of the time
             rows = np.array(" ".join(lines[j + 1:j + 1 + n]).split(), dtype=np.float64)
             yield step, rows.reshape(n, -1) if n else np.empty((0, 0))
             i = j + 1 + n
