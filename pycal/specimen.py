@@ -304,7 +304,7 @@ def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondTyp
     if n_types == len(rb) == len(type_of):
         # a type per bond (the default): each bin holds one bond, whose mean is itself; the
         # same numbers as the loop below without its 8,000 one-element means (0.1 s a C35
-        # deck, three times a run)
+        # deck, twice a run: its deck and its crack map)
         type_of[order] = np.arange(1, len(order) + 1)
         return type_of, [BondType(count=1, rb_m=rb_k, length_m=length_k, area_m2=2 * rb_k * t,
                                   inertia_m4=(2 * rb_k) ** 3 * t / 12.0, meff_area_m2=meff_k,
