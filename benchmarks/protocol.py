@@ -51,6 +51,17 @@ PROTOCOLS = {
                       "loading.slow_from=0.7"],
     "40, x8 to 0.7": ["loading.transit_times=40", "loading.fast_factor=8",
                       "loading.slow_from=0.7"],
+    # a faster elastic part: 16 or 12 times the quasi-static speed to the switch
+    "80, x16 to 0.7": ["loading.transit_times=80", "loading.fast_factor=16",
+                       "loading.slow_from=0.7"],
+    "80, x12 to 0.7": ["loading.transit_times=80", "loading.fast_factor=12",
+                       "loading.slow_from=0.7"],
+    # a longer timestep under the default protocol (decks/c35 ships 0.6 of the stiffest mode's
+    # limit; pycal refuses more than 0.7)
+    "80, x8 to 0.7, dt 0.65": ["loading.transit_times=80", "loading.fast_factor=8",
+                               "loading.slow_from=0.7", "numerics.timestep_factor=0.65"],
+    "80, x8 to 0.7, dt 0.7": ["loading.transit_times=80", "loading.fast_factor=8",
+                              "loading.slow_from=0.7", "numerics.timestep_factor=0.7"],
     # the small disc's own rate (decks/small, at its initial values: --deck decks/small --initial)
     "160": ["loading.transit_times=160", "loading.fast_factor=1"],
     "160, x8 to 0.7": ["loading.transit_times=160", "loading.fast_factor=8",
