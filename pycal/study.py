@@ -239,6 +239,10 @@ class Calibration:
     precision_percent: float = key(0.0, "> 0: verify and hold out in batches of 4 until the 95 % "
                                    "half-width of the mean load is within it", "%",
                                    nonnegative=True, hi=100)
+    verify_precision_percent: float = key(0.0, "the verification's own precision, when it is "
+                                          "not precision_percent's (0: the same); the held-out "
+                                          "check keeps precision_percent", "%",
+                                          nonnegative=True, hi=100)
     max_packings: int = key(48, "... or this many packings are in (each of the two)", "-",
                             integer=True, lo=2, hi=256)
     design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "

@@ -62,6 +62,30 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
 
 
+def test_the_verification_may_stop_at_its_own_coarser_precision(store):
+    """calibration.verify_precision_percent: the verification measures to its own precision,
+    the held-out check to precision_percent's. On the small disc's initial point the
+    verification's half-widths (seeds 1-8) are 22.2 and 28.1 %, the held-out check's (seeds
+    17-32, after the 16 the verification may reach) 55.1, 42.4, 27.0 and 20.9 %, recomputed
+    here from the members' peaks. Asked for 28 % and 21.5 %, the verification stops at 4
+    packings and the held-out check at 16; had each taken the other's precision, they would
+    have stopped at 8 (the miss of 7 kN shows there) and at 12. The margins are 3-4 % of the
+    half-widths, far above the last digits another machine's LAMMPS may change."""
+    cal = _calibration(store, precision_percent=21.5, verify_precision_percent=28,
+                       max_packings=16)
+    assert cal.lab.precision("verify") == 28 and cal.lab.precision("holdout") == 21.5
+    step = cal.lab.measure("estimate", cal.study.initial.as_dict())
+    peaks = [m["peak_load_kN"] for m in step.result["members"]]
+    assert len(peaks) == 4
+    _assert_stopped_at_the_first_precise_batch(peaks, 28, 16)
+    held = cal.lab.measure("holdout", cal.study.initial.as_dict(), stage="holdout")
+    loads = [m["peak_load_kN"] for m in held.result["members"]]
+    assert held.result["seeds"][0] == 17 and len(loads) == 16
+    assert _half(loads) <= 21.5 < _half(loads[:12])
+    # unset, the verification keeps precision_percent
+    assert _calibration(store, precision_percent=30).lab.precision("verify") == 30
+
+
 def test_a_sequential_verification_has_its_next_batch_and_the_hold_out_s_first_built_ahead(
         store, tmp_path, monkeypatch):
     """While a batch runs, the builder (prefetch.py) builds what may come next: the
@@ -209,6 +233,8 @@ def test_bad_precision_settings_are_refused(tmp_path):
     from pycal.study import StudyError
     for item, key in (("calibration.design=fast", "calibration.design"),
                       ("calibration.precision_percent=-1", "calibration.precision_percent"),
+                      ("calibration.verify_precision_percent=101",
+                       "calibration.verify_precision_percent"),
                       ("calibration.max_packings=1", "calibration.max_packings"),
                       ("calibration.verify_packings=2.5", "calibration.verify_packings")):
         with pytest.raises(StudyError) as err:
