@@ -3,8 +3,8 @@ the machine compliance, keeps every step it measured, and judges a step against 
 
 - The measurement plans: which packings each stage runs (`Lab.plan`): the jump its first, the
   estimate calibration.verify_packings (in batches of BATCH_PACKINGS up to max_packings with
-  calibration.precision_percent, or the verification's own verify_precision_percent), the
-  held-out check fresh seeds after every seed the verification may reach.
+  calibration.precision_percent, `Lab.stops`), the held-out check fresh seeds after every
+  seed the verification may reach.
 - The judging: a response matches when it is within the tolerance or the 95 % interval of the
   mean with the target's uncertainty, whichever is wider (`Lab.bounds`); a held-out mean is
   consistent within Student's t on the Welch degrees of freedom of its parts (`Lab.consistent`).
@@ -179,46 +179,54 @@ class Lab:
                 return 0, 1
             if stage == "verify":
                 return 0, min(verify + batch * BATCH_PACKINGS, max(verify, cal.max_packings))
-            reach = max(verify, cal.max_packings) if self.precision("verify") else verify
+            reach = max(verify, cal.max_packings) if cal.precision_percent else verify
             held = cal.holdout or n
             return max(n, reach), min(held + batch * BATCH_PACKINGS,
                                       max(held, cal.max_packings))
         return plan
 
-    def precision(self, stage: str) -> float:
-        """The 95 % half-width of the mean load, % of it, a stage measures to in batches (0:
-        one batch): calibration.precision_percent, or for the verification its own
-        verify_precision_percent when set. The held-out check is the figure a user trusts; the
-        verification only decides whether the estimate matches, so it may be coarser."""
+    def stops(self, step: Step, stage: str) -> bool:
+        """Whether a sequential stage (calibration.precision_percent) has measured enough after
+        `step`'s batch: a run failed, max_packings are in, or the 95 % half-width of its mean
+        load is within precision_percent. The verification also stops when the estimate
+        `clearly_misses` the target (more packings would only measure the miss better; the
+        demo's first estimate ran on to 48 packings and read +9 %, where its first 16 showed
+        the miss), and at the coarser calibration.verify_precision_percent when every mean is
+        already within precision_percent of its target: the verification only decides whether
+        the estimate matches, the held-out check measures it to precision_percent. A mean
+        further off goes on to precision_percent before it is judged: stopped at 7 % whatever
+        its distance, a draw of decks/c35 (seed 301) took a mean 8.7 % off as a match, and the
+        held-out check read that estimate 13 % off."""
         cal = self.study.calibration
-        if stage == "verify" and cal.verify_precision_percent:
-            return cal.verify_precision_percent
-        return cal.precision_percent
+        if (step.result.get("status") != "ok"
+                or len(step.result.get("seeds") or []) >= cal.max_packings):
+            return True
+        half = half_width_percent(step.result, self.load_keys[0])
+        if half <= cal.precision_percent:
+            return True
+        if stage != "verify":
+            return False
+        close = all(e <= cal.precision_percent for e in step.errors.values())
+        return (self.clearly_misses(step)
+                or bool(cal.verify_precision_percent and half <= cal.verify_precision_percent
+                        and close))
 
     def measure(self, kind: str, x: dict, stage: str = "verify",
                 compliance: float | None = None) -> Step:
-        """The estimate (or the held-out check) on its packings; with a `precision` for its
-        stage, in batches of BATCH_PACKINGS until the 95 % half-width of its own mean load is
-        within it (or max_packings are in, or a run failed). An estimate that `clearly_misses`
-        the target stops there: more packings would only measure the miss better, and the next
-        iteration needs the next estimate (the demo's first one ran on to 48 packings and read
-        +9 %; its first 16 already showed the miss). The held-out check always goes on to its
-        precision: it is the figure a user trusts.
+        """The estimate (or the held-out check) on its packings; with
+        calibration.precision_percent, in batches of BATCH_PACKINGS until the stage `stops`.
+        The held-out check always goes on to its precision: it is the figure a user trusts.
         `compliance`: a fitted compliance to read it with (the held-out check takes the
         verified one's; None: fitted to this step when calibration.compliance is fit)."""
-        cal, batch, precision = self.study.calibration, 0, self.precision(stage)
+        cal, batch = self.study.calibration, 0
         while True:
             # what may come next: this stage's next batch, and after the verification the
             # held-out check's first
-            self.build_ahead(*([(stage, batch + 1)] if precision else []),
+            self.build_ahead(*([(stage, batch + 1)] if cal.precision_percent else []),
                              *([("holdout", 0)] if stage == "verify" else []))
             step = self.run(kind, x, plan=self.plan(stage, batch), record=False,
                             compliance=compliance)
-            packings = len(step.result.get("seeds") or [])
-            if (not precision or step.result.get("status") != "ok"
-                    or packings >= cal.max_packings
-                    or half_width_percent(step.result, self.load_keys[0]) <= precision
-                    or (stage == "verify" and self.clearly_misses(step))):
+            if not cal.precision_percent or self.stops(step, stage):
                 break
             batch += 1
         self.history.append(step)

@@ -239,10 +239,10 @@ class Calibration:
     precision_percent: float = key(0.0, "> 0: verify and hold out in batches of 4 until the 95 % "
                                    "half-width of the mean load is within it", "%",
                                    nonnegative=True, hi=100)
-    verify_precision_percent: float = key(0.0, "the verification's own precision, when it is "
-                                          "not precision_percent's (0: the same); the held-out "
-                                          "check keeps precision_percent", "%",
-                                          nonnegative=True, hi=100)
+    verify_precision_percent: float = key(0.0, "> precision_percent: the verification may stop "
+                                          "at this coarser half-width once every mean is within "
+                                          "precision_percent of its target (0: no early stop)",
+                                          "%", nonnegative=True, hi=100)
     max_packings: int = key(48, "... or this many packings are in (each of the two)", "-",
                             integer=True, lo=2, hi=256)
     design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "
@@ -963,6 +963,12 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
     if "local_slopes_step" in (raw.get("calibration") or {}) and not calibration.local_slopes:
         raise StudyError(path, "calibration.local_slopes_step", "has no sweep to set: it is the "
                          "steps of the sweep round the estimate, which needs local_slopes: true")
+    if calibration.verify_precision_percent and not (
+            calibration.verify_precision_percent > calibration.precision_percent > 0):
+        raise StudyError(path, "calibration.verify_precision_percent",
+                         f"{calibration.verify_precision_percent:g} needs a calibration."
+                         "precision_percent above 0 and below it: it is a coarser early stop "
+                         "of the sequential verification")
     study = Study(path=path, name=name, numerics=numerics, initial=initial, steps=steps,
                   fixed=fixed, constraints=constraints, calibration=calibration, **own)
     predicted = (_predictions(path, raw["predict"], set(tests)) if "predict" in raw else {})

@@ -13,7 +13,7 @@ import pytest
 
 from pycal.calibrate import Calibration
 from pycal.fit import T_MIN, fit_table
-from pycal.lab import BATCH_PACKINGS, Step, half_width_percent
+from pycal.lab import BATCH_PACKINGS, Step, errors_percent, half_width_percent
 from pycal.optimize import Z95
 from pycal.specimen import packing_path
 from pycal.study import load_study
@@ -62,28 +62,37 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
 
 
-def test_the_verification_may_stop_at_its_own_coarser_precision(store):
-    """calibration.verify_precision_percent: the verification measures to its own precision,
-    the held-out check to precision_percent's. On the small disc's initial point the
-    verification's half-widths (seeds 1-8) are 22.2 and 28.1 %, the held-out check's (seeds
-    17-32, after the 16 the verification may reach) 55.1, 42.4, 27.0 and 20.9 %, recomputed
-    here from the members' peaks. Asked for 28 % and 21.5 %, the verification stops at 4
-    packings and the held-out check at 16; had each taken the other's precision, they would
-    have stopped at 8 (the miss of 7 kN shows there) and at 12. The margins are 3-4 % of the
-    half-widths, far above the last digits another machine's LAMMPS may change."""
-    cal = _calibration(store, precision_percent=21.5, verify_precision_percent=28,
-                       max_packings=16)
-    assert cal.lab.precision("verify") == 28 and cal.lab.precision("holdout") == 21.5
-    step = cal.lab.measure("estimate", cal.study.initial.as_dict())
-    peaks = [m["peak_load_kN"] for m in step.result["members"]]
-    assert len(peaks) == 4
-    _assert_stopped_at_the_first_precise_batch(peaks, 28, 16)
-    held = cal.lab.measure("holdout", cal.study.initial.as_dict(), stage="holdout")
-    loads = [m["peak_load_kN"] for m in held.result["members"]]
-    assert held.result["seeds"][0] == 17 and len(loads) == 16
-    assert _half(loads) <= 21.5 < _half(loads[:12])
-    # unset, the verification keeps precision_percent
-    assert _calibration(store, precision_percent=30).lab.precision("verify") == 30
+def _batch(load_kN: float, disp_mm: float, half_percent: float, packings: int = 12) -> Step:
+    """A constructed batch's means against the small study's target (7 kN, 0.15 mm): both
+    responses scatter alike, so each mean's 95 % half-width (1.96 se / mean) is
+    `half_percent`."""
+    result = {"status": "ok", "seeds": list(range(1, packings + 1)), "peak_load_kN": load_kN,
+              "peak_load_se_kN": half_percent / 100 * load_kN / Z95, "peak_displacement_mm":
+              disp_mm, "peak_displacement_se_mm": half_percent / 100 * disp_mm / Z95}
+    return Step("estimate", {}, result,
+                errors_percent(result, {"peak_load_kN": 7.0, "peak_displacement_mm": 0.15}))
+
+
+@pytest.mark.parametrize("load, disp, half, early, plain, held", [
+    (7.28, 0.156, 6.5, True, False, False),    # 4 % and 4 % off, known to 6.5 %: the early stop
+    (7.28, 0.159, 6.5, False, False, False),   # the displacement 6 % off: on to 5 %
+    (7.07, 0.1515, 7.5, False, False, False),  # 1 % off, but known only to 7.5 %: on
+    (7.7, 0.15, 6.5, True, True, False),       # 10 % off: past Student's t of 11 dof, a miss
+    (7.28, 0.159, 4.9, True, True, True),      # known to 4.9 %: every stage stops
+])
+def test_the_verification_stops_early_at_its_coarser_precision_only_near_the_target(
+        store, load, disp, half, early, plain, held):
+    """Lab.stops on constructed batches of 12 packings, at precision_percent 5 and
+    verify_precision_percent 7: the verification stops at 7 % only when every mean is within
+    5 % of its target (else it goes on to 5 %, or stops on a clear miss); the held-out check
+    and a verification without the early stop wait for 5 %."""
+    lab = _calibration(store, precision_percent=5, verify_precision_percent=7).lab
+    without = _calibration(store, precision_percent=5).lab
+    step = _batch(load, disp, half)
+    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(half)
+    assert lab.stops(step, "verify") is early
+    assert without.stops(step, "verify") is plain
+    assert lab.stops(step, "holdout") is held
 
 
 def test_a_sequential_verification_has_its_next_batch_and_the_hold_out_s_first_built_ahead(
@@ -235,11 +244,22 @@ def test_bad_precision_settings_are_refused(tmp_path):
                       ("calibration.precision_percent=-1", "calibration.precision_percent"),
                       ("calibration.verify_precision_percent=101",
                        "calibration.verify_precision_percent"),
+                      # an early stop needs a sequential verification to stop early from
+                      ("calibration.verify_precision_percent=7",
+                       "calibration.verify_precision_percent"),
                       ("calibration.max_packings=1", "calibration.max_packings"),
                       ("calibration.verify_packings=2.5", "calibration.verify_packings")):
         with pytest.raises(StudyError) as err:
             load_study(SMALL, [item])
         assert err.value.key == key, (item, err.value)
+    # ... and is coarser than the precision it stops before
+    with pytest.raises(StudyError) as err:
+        load_study(SMALL, ["calibration.precision_percent=5",
+                           "calibration.verify_precision_percent=5"])
+    assert err.value.key == "calibration.verify_precision_percent"
+    assert load_study(SMALL, ["calibration.precision_percent=5",
+                              "calibration.verify_precision_percent=7"]
+                      ).calibration.verify_precision_percent == 7
     assert load_study(SMALL, ["calibration.design=cheap"]).calibration.design == "cheap"
     assert replace(load_study(SMALL).calibration).design == "paper"
 
