@@ -206,10 +206,11 @@ class Lab:
             return True
         if stage != "verify":
             return False
-        close = all(e <= cal.precision_percent for e in step.errors.values())
-        return (self.clearly_misses(step)
-                or bool(cal.verify_precision_percent and half <= cal.verify_precision_percent
-                        and close))
+        if self.clearly_misses(step):
+            return True
+        early = cal.verify_precision_percent
+        return bool(early) and half <= early and all(
+            e <= cal.precision_percent for e in step.errors.values())
 
     def measure(self, kind: str, x: dict, stage: str = "verify",
                 compliance: float | None = None) -> Step:

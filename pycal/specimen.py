@@ -123,14 +123,14 @@ def _draw_radii(rng, spec: Specimen) -> np.ndarray:
 
 
 def _inside(x, y, rs, outline):
-    """Particles moved back inside the outline: ("disc", R) or ("rectangle", W / 2, H / 2)."""
+    """Particles moved back inside the outline: ("disc", R) or ("rectangle", W / 2, H / 2).
+    A disc's are moved in place: the relaxation hands over this pass's new coordinates."""
     if outline[0] == "rectangle":
         half_w, half_h = outline[1], outline[2]
         return np.clip(x, -(half_w - rs), half_w - rs), np.clip(y, -(half_h - rs), half_h - rs)
     rad = np.sqrt(x * x + y * y)
     out = rad + rs > outline[1]
     pull = (outline[1] - rs[out]) / rad[out]
-    x, y = x.copy(), y.copy()
     x[out] *= pull
     y[out] *= pull
     return x, y
@@ -306,19 +306,15 @@ def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondTyp
         # same numbers as the loop below without its 8,000 one-element means (0.1 s a C35
         # deck, twice a run: its deck and its crack map)
         type_of[order] = np.arange(1, len(order) + 1)
-        return type_of, [BondType(count=1, rb_m=rb_k, length_m=length_k, area_m2=2 * rb_k * t,
-                                  inertia_m4=(2 * rb_k) ** 3 * t / 12.0, meff_area_m2=meff_k,
-                                  ieff_m4=ieff_k)
-                         for rb_k, length_k, meff_k, ieff_k in zip(
-                             rb[order].tolist(), length[order].tolist(), meff[order].tolist(),
-                             ieff[order].tolist(), strict=True)]
-    types = []
-    for k, members in enumerate(np.array_split(order, n_types)):
-        type_of[members[members < len(type_of)]] = k + 1
-        rb_k = float(rb[members].mean())
-        types.append(BondType(count=len(members), rb_m=rb_k,
-                              length_m=float(length[members].mean()), area_m2=2 * rb_k * t,
-                              inertia_m4=(2 * rb_k) ** 3 * t / 12.0,
-                              meff_area_m2=float(meff[members].mean()),
-                              ieff_m4=float(ieff[members].mean())))
-    return type_of, types
+        bins = zip([1] * len(order), rb[order].tolist(), length[order].tolist(),
+                   meff[order].tolist(), ieff[order].tolist(), strict=True)
+    else:
+        bins = []     # (count, mean Rb, length, meff, ieff) of each equal-count bin
+        for k, members in enumerate(np.array_split(order, n_types)):
+            type_of[members[members < len(type_of)]] = k + 1
+            bins.append((len(members), *(float(a[members].mean())
+                                         for a in (rb, length, meff, ieff))))
+    return type_of, [BondType(count=count, rb_m=rb_k, length_m=length_k, area_m2=2 * rb_k * t,
+                              inertia_m4=(2 * rb_k) ** 3 * t / 12.0, meff_area_m2=meff_k,
+                              ieff_m4=ieff_k)
+                     for count, rb_k, length_k, meff_k, ieff_k in bins]
