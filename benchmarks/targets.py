@@ -5,8 +5,10 @@
         [--store /tmp/targets]
 
 Per target: the jump's landing error (its best run, one packing), the runs and wall time, the
-exit code `pycal calibrate` would give (0 converged, 1 not), the verified errors, whether the
-held-out check is consistent and the valid fractions. `--jump-only` runs the jump alone (it
+exit code `pycal calibrate` would give (0 converged, 1 not), the iterations and packings, the
+verified and held-out errors, whether the held-out check is consistent, whether the
+verification's early stop was kept or redone (its held-out check missed) and the valid
+fractions. `--jump-only` runs the jump alone (it
 also works on an older checkout, for a before/after table: PYTHONPATH=OLD_CHECKOUT). Last, the
 mean wall of one C35 run on this machine (the runs' own wall times), so that walls compare
 across machines.
@@ -51,9 +53,10 @@ def main() -> None:
         print("|---|---|---|---:|---:|---:|")
     else:
         print("| target (kN / mm) | jump landing (load, disp. %) | runs | wall (s) | exit | "
-              "verified errors (load, disp. %) | held out consistent | valid (verified, held "
-              "out) | stopped |")
-        print("|---|---|---:|---:|---:|---|---|---|---|")
+              "iterations | packings (verified / held out) | verified errors (load, disp. %) "
+              "| held-out errors (load, disp. %) | held out consistent | early stop | valid "
+              "(verified, held out) | stopped |")
+        print("|---|---|---:|---:|---:|---:|---|---|---|---|---|---|---|")
     for text in args.targets:
         load, disp = text.split("/")
         study = load_study(C35, [f"target.peak_load_kN={load}",
@@ -85,12 +88,17 @@ def main() -> None:
         wall = time.perf_counter() - start
         walls += run_walls(cal.lab.used)
         if s is None:
-            print(f"| {text} | - | {cal.lab.runs} | {wall:.0f} | {code} | - | - | - | {stopped} |",
-                  flush=True)
+            print(f"| {text} | - | {cal.lab.runs} | {wall:.0f} | {code} | - | - | - | - | - | "
+                  f"- | - | {stopped} |", flush=True)
             continue
-        e, h = s["error_percent"], s["holdout"]
+        e, h, n = s["error_percent"], s["holdout"], s["packings"]
+        # the verification's early stop: kept, or redone (its held-out check missed), or not set
+        early = {None: "-", False: "kept", True: "redone"}[(s.get("early_stop") or {}).get(
+            "redone")]
         print(f"| {text} | {_landing(cal)} | {s['runs_used']} | {wall:.0f} | {code} | "
-              f"{e['load']:.1f}, {e['displacement']:.1f} | {h['consistent']} | "
+              f"{s['iterations']} | {n['verified']} / {n['holdout']} | "
+              f"{e['load']:.1f}, {e['displacement']:.1f} | {h['error_percent']['load']:.1f}, "
+              f"{h['error_percent']['displacement']:.1f} | {h['consistent']} | {early} | "
               f"{s['valid_fraction']:.2f}, {h['valid_fraction']:.2f} | |", flush=True)
     if walls:
         print(f"\nmean wall of one C35 run on this machine: {sum(walls) / len(walls):.2f} s "

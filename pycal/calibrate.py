@@ -21,13 +21,16 @@
    the ensemble mean (combined with the target's own uncertainty), whichever is wider:
    chasing 0.3 % against a 7 % standard error buys nothing. The report says which bound held.
 5. Held out: the estimate is run on `calibration.holdout` fresh packings (seeds after the
-   ensemble's), never used above; their mean against the target is the figure to trust.
+   ensemble's), never used above; their mean against the target is the figure to trust. A
+   verification stopped early (calibration.verify_precision_percent) stands only if that mean
+   is consistent with the target; else 1-5 run again without the early stop (`Calibration.run`).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -208,9 +211,48 @@ class Calibration:
         return self._best
 
     def run(self, iterations: int | None = None) -> dict:
-        """The whole calibration: its phases in turn, then the summary (calibrate --json)."""
+        """The whole calibration: its phases in turn, then the summary (calibrate --json).
+
+        With calibration.verify_precision_percent its early stop is provisional: when the
+        held-out check is not consistent with the target, the calibration runs again without
+        it, on the same store, so that its figures are those of the study without the key
+        (every run both make is read back; `_again_without_early_stop`)."""
         start = time.perf_counter()
         iterations = self.study.calibration.iterations if iterations is None else iterations
+        summary = self._run(iterations, start)
+        if self.study.calibration.verify_precision_percent and not summary["holdout"][
+                "consistent"]:
+            summary = self._again_without_early_stop(summary, iterations, start)
+        return summary
+
+    def _again_without_early_stop(self, early: dict, iterations: int, start: float) -> dict:
+        """The calibration again on a Lab without the early stop (a fresh history and fits).
+        Stopped early, a verification may take as a match an estimate that more packings show
+        to miss: on the target battery 45 kN / 0.3 mm held out 8.0 % off so, where the rule to
+        precision_percent took one more secant step and held out consistent."""
+        first = self.lab
+        cal = self.study.calibration
+        plain = replace(self.study, calibration=replace(cal, verify_precision_percent=0.0))
+        self.lab = Lab(plain, self.store, first.workers, first.scheduler)
+        self._best, self.fits, self.left_out, self.notes = None, [], 0, []
+        self.phase = "the run at X0"
+        summary = self._run(iterations, start)
+        summary["runs"] += first.runs
+        summary["runs_used"] = len(first.used | self.lab.used)
+        held = early["holdout"]["error_percent"]
+        summary["early_stop"] = {"redone": True, "estimate": early["estimate"],
+                                 "packings": early["packings"], "holdout": early["holdout"],
+                                 "runs": first.runs}
+        summary["notes"].insert(0, (
+            f"the verification's early stop (+-{cal.verify_precision_percent:g} %) led to an "
+            "estimate whose held-out check was not consistent with the target (errors "
+            + ", ".join(f"{k} {v:.1f} %" for k, v in held.items())
+            + f"): calibrated again with every verification to +-{cal.precision_percent:g} %; "
+            "these are that calibration's figures"))
+        return summary
+
+    def _run(self, iterations: int, start: float) -> dict:
+        """One pass of the phases on `self.lab`."""
         try:
             current, centre, centre_steps = self._jump_phase()
             self.phase = "the sweep round the jump point"
@@ -221,7 +263,10 @@ class Calibration:
             self._best = best
             self.lab.read_with(best)     # the held-out check and the report read with its C
             self.phase = "the held-out check"
-            return self._summary(best, done, fit_used, centre_steps, start)
+            summary = self._summary(best, done, fit_used, centre_steps, start)
+            if self.lab.study.calibration.verify_precision_percent:
+                summary["early_stop"] = {"redone": False}
+            return summary
         except StudyError as exc:
             # the study was checked before the first run: what stops a calibration now is
             # where its target leads (a constraint that cannot hold there, a target out of the

@@ -359,6 +359,12 @@ def cmd_calibrate(args) -> int:
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
               f"{h['error_percent']['displacement']:.1f} %; "
               f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
+        if (early := summary.get("early_stop")) and early["redone"]:
+            held = early["holdout"]["error_percent"]
+            print(f"the verification's early stop (+-{study.calibration.verify_precision_percent:g}"
+                  f" %) held out {held['load']:.1f} % and {held['displacement']:.1f} % off, NOT "
+                  "consistent: calibrated again with it off, and these are those figures "
+                  f"({early['runs']} of the runs were the early pass's)")
         if (c := summary["compliance"])["mode"] == "fit":
             print("machine compliance, fitted to the crosshead's displacement: "
                   + compliance_text(c))

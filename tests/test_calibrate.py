@@ -387,6 +387,47 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
         "consistent"] is bool(abs(row["mean"] - 99.0) <= half)
 
 
+@pytest.mark.slow
+def test_an_early_stop_whose_hold_out_misses_is_calibrated_again_without_it(tmp_path, store):
+    """calibration.verify_precision_percent is provisional. _quick_on_two against displacements
+    of 0.16-0.19 mm, verified to 10 % (early stop 30 %, at most 14 packings): stopped early,
+    the verification takes an estimate whose held-out displacement misses the target, so the
+    calibration runs again to 10 %, and its figures are those of the same study without the
+    key, calibrated afterwards in this store (which then starts no run: the fallback made all
+    of them). The early pass's miss is recomputed here from its held-out means: Welch's t on
+    the held-out se (n - 1 dof) and the four lab values' se (3 dof)."""
+    from scipy import stats
+
+    raw = _quick_on_two()
+    lab_disp = [0.19, 0.16, 0.17, 0.18]
+    raw["target"]["peak_displacement_mm"] = lab_disp
+    raw["calibration"] = {**raw.get("calibration", {}), "precision_percent": 10,
+                          "max_packings": 14}
+    plain_path = write_study(tmp_path, raw, "plain")
+    raw["calibration"]["verify_precision_percent"] = 30
+    summary = Calibration(load_study(write_study(tmp_path, raw, "early")), store, workers=2,
+                          progress=False).run()
+    early = summary["early_stop"]
+    assert early["redone"]
+    held = early["holdout"]
+    n = len(held["seeds"])
+    se_h, se_t = held["peak_displacement_se_mm"], np.std(lab_disp, ddof=1) / 2
+    dof = (se_h**2 + se_t**2) ** 2 / (se_h**4 / (n - 1) + se_t**4 / 3)
+    assert abs(held["peak_displacement_mm"] - np.mean(lab_disp)) > stats.t.ppf(
+        0.975, dof) * math.hypot(se_h, se_t)
+    plain = Calibration(load_study(plain_path), store, workers=2, progress=False).run()
+    assert plain["runs"] == 0
+    for key in ("estimate", "interval", "verified", "holdout", "error_percent", "packings"):
+        figures = [{k: v for k, v in out[key].items() if k != "wall_s"}   # how long it took
+                   for out in (summary, plain)]
+        assert figures[0] == figures[1], key
+    # the early stop did decide something: another estimate, on fewer packings
+    assert early["estimate"] != plain["estimate"]
+    assert early["packings"]["verified"] < plain["packings"]["verified"]
+    assert "early_stop" not in plain and summary["notes"][0].startswith(
+        "the verification's early stop (+-30 %)")
+
+
 def _tiny_quick(tmp_path, folder: str):
     """_quick_on_two with sigma_c alone free, the cheap design and no iteration: a whole
     calibration (jump, sweep, estimate, verification, hold-out) in about 15 small-disc runs."""

@@ -46,11 +46,14 @@ target:
 calibration:
   # chosen by benchmarks/precision.py (docs/calibration.md "Precision per minute"): the cheap sweep on 4
   # packings, then the estimate verified and held out in batches of 4 until the 95 % half-width
-  # of each mean load is within 5 % (at most 48 packings each; hold-out seeds from 49). The
-  # verification's early stop at 7 % (verify_precision_percent) is not set: on the target
-  # battery it let a worse estimate through (docs/calibration.md, "An early stop")
+  # of each mean load is within its precision (at most 48 packings each; hold-out seeds from 49):
+  # 5 % for the held-out check, the figure a user trusts; 7 % (5 x sqrt 2: about half the
+  # packings) for the verification once every mean is within 5 % of its target. That early
+  # stop is provisional: when the held-out check is not consistent with the target, the
+  # calibration runs again with every verification to 5 % (docs/calibration.md, "An early stop")
   design: cheap
   verify_packings: 8
   holdout: 8
   precision_percent: 5
+  verify_precision_percent: 7
   max_packings: 48
