@@ -241,8 +241,10 @@ class Calibration:
                                    nonnegative=True, hi=100)
     verify_precision_percent: float = key(0.0, "> precision_percent: the verification may stop "
                                           "at this coarser half-width once every mean is within "
-                                          "precision_percent of its target (0: no early stop)",
-                                          "%", nonnegative=True, hi=100)
+                                          "precision_percent of its target (0: no early stop); "
+                                          "a held-out check not consistent with the target "
+                                          "calibrates again without it", "%", nonnegative=True,
+                                          hi=100)
     max_packings: int = key(48, "... or this many packings are in (each of the two)", "-",
                             integer=True, lo=2, hi=256)
     design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "
