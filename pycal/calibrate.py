@@ -149,7 +149,11 @@ class Calibration:
         joint.check_tests(study)
         check_constraints(study)
         self.study, self.store, self.progress = study, store, progress
-        self.lab = Lab(study, store, workers, scheduler)
+        self._start_on(Lab(study, store, workers, scheduler))
+
+    def _start_on(self, lab: Lab) -> None:
+        """A pass of the phases from the start, on `lab` (its history empty)."""
+        self.lab = lab
         self._best: Step | None = None     # set by run()
         self.fits = []
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
@@ -233,9 +237,7 @@ class Calibration:
         first = self.lab
         cal = self.study.calibration
         plain = replace(self.study, calibration=replace(cal, verify_precision_percent=0.0))
-        self.lab = Lab(plain, self.store, first.workers, first.scheduler)
-        self._best, self.fits, self.left_out, self.notes = None, [], 0, []
-        self.phase = "the run at X0"
+        self._start_on(Lab(plain, self.store, first.workers, first.scheduler))
         summary = self._run(iterations, start)
         summary["runs"] += first.runs
         summary["runs_used"] = len(first.used | self.lab.used)
