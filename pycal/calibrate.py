@@ -224,9 +224,11 @@ class Calibration:
         start = time.perf_counter()
         iterations = self.study.calibration.iterations if iterations is None else iterations
         summary = self._run(iterations, start)
-        if self.study.calibration.verify_precision_percent and not summary["holdout"][
-                "consistent"]:
-            summary = self._again_without_early_stop(summary, iterations, start)
+        if self.study.calibration.verify_precision_percent:
+            if summary["holdout"]["consistent"]:
+                summary["early_stop"] = {"redone": False}
+            else:
+                summary = self._again_without_early_stop(summary, iterations, start)
         return summary
 
     def _again_without_early_stop(self, early: dict, iterations: int, start: float) -> dict:
@@ -265,10 +267,7 @@ class Calibration:
             self._best = best
             self.lab.read_with(best)     # the held-out check and the report read with its C
             self.phase = "the held-out check"
-            summary = self._summary(best, done, fit_used, centre_steps, start)
-            if self.lab.study.calibration.verify_precision_percent:
-                summary["early_stop"] = {"redone": False}
-            return summary
+            return self._summary(best, done, fit_used, centre_steps, start)
         except StudyError as exc:
             # the study was checked before the first run: what stops a calibration now is
             # where its target leads (a constraint that cannot hold there, a target out of the
