@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .lammps_env import LammpsUnavailable
-from .study import PARAMETERS, StudyError, load_study
+from .study import PARAMETERS, StudyError, load_study, shown_parameters
 
 
 def _add_set(p):
@@ -204,7 +204,7 @@ def cmd_sweep(args) -> int:
     failed = [r for r in rows if r["status"] != "ok"]
     print(f"sweep of {len(rows)} runs ({len(failed)} not ok) -> {path}")
     for r in failed:
-        print(f"  {r['status']}: {', '.join(f'{p}={r[p]:g}' for p in PARAMETERS)}")
+        print(f"  {r['status']}: {', '.join(f'{p}={r[p]:g}' for p in shown_parameters(r))}")
     return 0
 
 
@@ -344,7 +344,8 @@ def cmd_calibrate(args) -> int:
         print(f"{study.name}: estimate " + ", ".join(
             f"{p}={val:.4g}" + (f" [{iv[0]:.4g}, {iv[1]:.4g}]" if (iv := summary["interval"].get(
                 p)) else " (not identified)" if not summary["identified"].get(p, True) else "")
-            for p, val in summary["estimate"].items()))
+            for p, val in summary["estimate"].items()
+            if p in shown_parameters(summary["estimate"], summary["interval"])))
         spread = (f"({n}-packing mean) {v['peak_load_kN']:.4g} +- {_num(v['peak_load_se_kN'])}"
                   f" kN at {v['peak_displacement_mm']:.4g} +- "
                   f"{_num(v['peak_displacement_se_mm'])} mm" if n > 1 else

@@ -89,6 +89,9 @@ def read_results_csv(path: Path) -> list[dict]:
             for c in (*(c for c in RESULT_COLUMNS if c not in defaults), *extra):
                 if not ok and c in RESPONSES:
                     continue
+                if row[c] == "" and c in PARAMETER_DEFAULTS:     # a column left empty
+                    parsed[c] = PARAMETER_DEFAULTS[c]
+                    continue
                 try:
                     parsed[c] = float(row[c]) if (row[c] or c not in RESPONSE_SE.values()) \
                         else 0.0

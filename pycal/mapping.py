@@ -43,10 +43,11 @@ from . import __version__, bending, compression, tension
 from .curve import read_curve
 from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
-from .specimen import Packing, bond_types
+from .specimen import Packing, bond_coeff_rows, bond_types, strength_weights
 from .study import Loading, Microparameters, Numerics, Specimen, Strip, Study
 
 THICKNESS_M = 0.05
+SCATTER_SEED = Specimen.seed      # the few-particle decks' bond weights: a study's first seed
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,9 @@ def _run(folder: Path, scenario: str, packing: Packing, micro: Microparameters,
     type_of, types = bond_types(packing, numerics.bond_types)
     ctx = {"pycal_version": __version__, "scenario": scenario, "deck_name": "in.mapping",
            "data_file": "pair.data", "bond_file": BONDS_NAME, "particles": packing.particles,
-           "bonds": int(len(packing.bonds)), "bond_coeffs": [asdict(t) for t in types],
+           "bonds": int(len(packing.bonds)),
+           "bond_coeffs": bond_coeff_rows(types, type_of, SCATTER_SEED if micro.strength_scatter
+                                          else None),
            "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
            "skin_m": 0.3 * float(packing.r_m.min()), "specimen_hash": scenario,
            "box_lo_m": -0.2, "box_hi_m": 0.2, "box_y_lo_m": -0.2, "box_y_hi_m": 0.2,
@@ -487,7 +490,11 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
     never touch), their end discs glued to the tension scene's grips: pulled apart, the grips
     carry k = 2 E_c t / (discs - 1) (each chain's discs - 1 bonds of k_r = E_c A / 2r = E_c t
     in series) until the bonds break at F_rc = sigma_c A each (A = 2 r t): a peak of
-    2 sigma_c A. (Two chains, not one: the lateral gauge needs two sides.)"""
+    2 sigma_c A. (Two chains, not one: the lateral gauge needs two sides.)
+
+    With a strength_scatter a chain breaks at its weakest bond: the grips carry both chains
+    until the weakest bond of all breaks, at 2 f sigma_c A (f the smallest of the bonds'
+    factors w^strength_scatter), and the scene's run stops on that drop."""
     ys = (np.arange(discs) - (discs - 1) / 2) * 2 * radius
     x = np.vstack([np.c_[np.full(discs, sign * 1.5 * radius), ys] for sign in (-1, 1)])
     bonds = np.array([(c * discs + k, c * discs + k + 1) for c in (0, 1)
@@ -497,7 +504,9 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
                       width_m=5 * radius, height_m=discs * 2 * radius)
     k_chain = micro.E_c * 1e9 * THICKNESS_M / (discs - 1)
     area = 2 * radius * THICKNESS_M
-    break_m = micro.sigma_c * 1e6 * area / k_chain
+    weakest = float(np.min(strength_weights(len(bonds), SCATTER_SEED)
+                           ** micro.strength_scatter))
+    break_m = weakest * micro.sigma_c * 1e6 * area / k_chain
     steps = 40000
     dt = _lattice_dt(micro, radius)
     study = _rectangle_study("tension", packing, micro, break_m / (steps * dt),
@@ -506,10 +515,11 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
     peak = int(np.argmax(curve[:, 1]))
     rising = (curve[:, 0] > 0.1 * break_m * 1e3) & (curve[:, 0] < 0.6 * break_m * 1e3)
     slope = np.polyfit(curve[rising, 0] * 1e-3, curve[rising, 1] * 1e3, 1)[0]
+    law = "2 f sigma_c A, f the weakest bond's factor" if micro.strength_scatter else "2 sigma_c A"
     return [Check("tension chains: stiffness 2 E_c t / (discs - 1)", float(slope), 2 * k_chain,
                   "N/m"),
-            Check("tension chains: peak 2 sigma_c A", float(curve[peak, 1] * 1e3),
-                  2 * micro.sigma_c * 1e6 * area, "N")]
+            Check(f"tension chains: peak {law}", float(curve[peak, 1] * 1e3),
+                  2 * weakest * micro.sigma_c * 1e6 * area, "N")]
 
 
 # every check, in the order of docs/model.md's table (benchmarks/mapping_checks.py prints them all)

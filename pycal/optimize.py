@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .study import PARAMETERS, Constraint, StudyError
+from .study import PARAMETER_DEFAULTS, PARAMETERS, Constraint, StudyError, shown_parameters
 
 PHYSICAL_LOWER = {"E_c": 1e-3, "kn_ks": 1e-3, "mu": 0.0, "sigma_c": 1e-3, "tau_c": 1e-3,
-                  "beta": 1e-3}
+                  "beta": 1e-3, "strength_scatter": 0.0}
 REACH_TOLERANCE = 1e-3      # relative residual above which the target counts as out of reach
 
 
@@ -77,7 +77,7 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
     misfit within X0 +- 2 dX."""
     from scipy.optimize import linprog, minimize
 
-    base = {p: fixed.get(p, x0[p]) for p in PARAMETERS}
+    base = {p: fixed.get(p, x0.get(p, PARAMETER_DEFAULTS.get(p))) for p in PARAMETERS}
     k = len(free)
     if k == 0:
         raise StudyError(source, "steps", "no free parameter: give steps to at least one "
@@ -164,10 +164,11 @@ def solve(model: LinearModel, x0: dict, steps: dict, free: list[str], fixed: dic
 
 def estimate_markdown(est: Estimate, x0: dict, free: list[str]) -> str:
     lines = ["| parameter | X0 | bounds | estimate |", "|---|---:|---:|---:|"]
-    for p in PARAMETERS:
+    for p in shown_parameters(est.x, free):
         b = est.bounds.get(p)
         bounds = f"[{b[0]:.4g}, {b[1]:.4g}]" if b else "fixed" if p not in free else ""
-        lines.append(f"| {p} | {x0[p]:.6g} | {bounds} | {est.x[p]:.6g} |")
+        start = x0.get(p, PARAMETER_DEFAULTS.get(p))
+        lines.append(f"| {p} | {start:.6g} | {bounds} | {est.x[p]:.6g} |")
     lines += ["", f"Predicted: peak load {est.predicted['peak_load_kN']:.4g} kN, displacement "
                   f"{est.predicted['peak_displacement_mm']:.4g} mm; objective "
                   f"{est.objective:.3g}; {est.message}."]
@@ -291,7 +292,10 @@ NEEDS = {
     "tau_c": "a compression test at a moment factor beta below 1 would: its strength follows "
              "tau_c there (docs/model.md, the map)",
     "beta": "a compression test would: its strength follows beta far more than the splitting "
-            "load does"}
+            "load does",
+    "strength_scatter": "a compression test would: the bonds' scatter lowers a splitting and "
+                        "a tension test's strength more than the compressive strength "
+                        "(docs/model.md, the weakest link)"}
 RESPONDS = 0.05      # a scaled slope below this (of the strongest) is no response
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from jinja2.sandbox import SandboxedEnvironment
 
 from . import __version__
-from .specimen import Packing, bond_types, specimen_hash
+from .specimen import Packing, bond_coeff_rows, bond_types, specimen_hash
 from .study import Study
 
 SHIPPED_TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
@@ -203,6 +203,12 @@ def strip_bins(packing: Packing, under_strip: np.ndarray) -> list[dict]:
     return bins
 
 
+def scatter_seed(study: Study) -> int | None:
+    """The seed of the bonds' Weibull weights (the packing's), or None without a strength
+    scatter: then bonds.lmp is the one a study without the scatter renders, byte for byte."""
+    return study.specimen.seed if study.initial.strength_scatter > 0 else None
+
+
 def deck_context(study: Study, packing: Packing) -> dict:
     """Everything the Brazilian deck and its data file need, as numbers."""
     type_of, types = bond_types(packing, study.numerics.bond_types)
@@ -225,7 +231,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
         "bonds": int(len(packing.bonds)), "jaw_radius_m": jaw_radius_m,
         "jaw_top_centre_m": jaw_top, "jaw_bottom_centre_m": jaw_bottom,
-        "bond_coeffs": [dict(vars(t)) for t in types],  # asdict: 0.03 s of deep copies
+        "bond_coeffs": bond_coeff_rows(types, type_of, scatter_seed(study)),
         "thickness_m": packing.thickness_m,
         "radius_min_m": float(packing.r_m.min()),
         "platen_top_m": float(np.max(y[touching] + packing.r_m[touching])),
@@ -297,7 +303,8 @@ def scene_context(study: Study, packing: Packing, deck_name: str) -> dict:
     return {
         "pycal_version": __version__, "name": study.name, "deck_name": deck_name,
         "data_file": DATA_NAME, "bond_file": BONDS_NAME, "particles": packing.particles,
-        "bonds": int(len(packing.bonds)), "bond_coeffs": [dict(vars(t)) for t in types],
+        "bonds": int(len(packing.bonds)),
+        "bond_coeffs": bond_coeff_rows(types, type_of, scatter_seed(study)),
         "thickness_m": packing.thickness_m, "radius_min_m": float(packing.r_m.min()),
         "skin_m": 0.3 * float(packing.r_m.min()),
         "snapshot_every": study.numerics.output_every * SNAPSHOTS_PER_OUTPUT,
@@ -312,7 +319,7 @@ def write_scene_deck(study: Study, packing: Packing, folder: Path, template: str
     """Write a rectangle scene's deck (`template`), `specimen.data` and `bonds.lmp` into
     `folder`; the last two are rendered once per packing and process (`write_deck`)."""
     key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
-           template_hash(), __version__, scene)
+           template_hash(), __version__, scene, scatter_seed(study))
     write_deck(folder, template, ctx, static_key=key,
                tables=lambda: data_tables(packing, ctx["bond_type_of"]))
     return ctx
@@ -323,7 +330,7 @@ def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     context used."""
     ctx = deck_context(study, packing)
     key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
-           template_hash(), __version__)
+           template_hash(), __version__, scatter_seed(study))
     write_deck(folder, "in.brazilian.j2", ctx, static_key=key,
                tables=lambda: data_tables(packing, ctx["bond_type_of"]))
     return ctx

@@ -13,7 +13,7 @@ from .ensemble import valid_count
 from .fit import fit_markdown, plot_fit
 from .optimize import misfit
 from .specimen import load_packing
-from .study import PARAMETER_UNITS, PARAMETERS
+from .study import PARAMETER_UNITS, PARAMETERS, shown_parameters
 
 
 def _plt():
@@ -345,7 +345,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              "## Estimate (the Table 4 analogue)", "",
              "| parameter | unit | initial X0 | after jump | estimate | 95 % interval |",
              "|---|---|---:|---:|---:|---|"]
-    for p in PARAMETERS:
+    for p in shown_parameters(summary["estimate"], summary["interval"]):
         iv = summary["interval"].get(p)
         cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed" if p not in summary["interval"]
                 else "not identified" if not summary["identified"][p] else "no scatter measured")
@@ -524,7 +524,7 @@ def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:
              f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
              f"({summary['wall_s']:.0f} s wall).", "", "## Estimate", "",
              "| parameter | unit | estimate | 95 % interval |", "|---|---|---:|---|"]
-    for p in PARAMETERS:
+    for p in shown_parameters(summary["estimate"], summary["interval"]):
         iv = summary["interval"].get(p)
         cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed" if p not in summary["interval"]
                 else "not identified")

@@ -122,6 +122,8 @@ def json_schema() -> dict:
     initial["required"] = [p for p in PARAMETERS if p not in PARAMETER_DEFAULTS]
     for p, f in zip(PARAMETERS, dataclasses.fields(Microparameters), strict=True):
         initial["properties"][p].update(_number_schema(f.metadata["rules"], nullable=False))
+        if p in PARAMETER_DEFAULTS:       # the reference page then shows it, not "required"
+            initial["properties"][p]["default"] = PARAMETER_DEFAULTS[p]
     sections = {name: section_schema(cls) for name, cls in SECTIONS.items()}
     either_target = {"anyOf": [target_schema(s) for s in SCENES],
                      "description": "what the lab measured (a Brazilian test needs "

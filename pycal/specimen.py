@@ -318,3 +318,29 @@ def bond_types(packing: Packing, n_types: int) -> tuple[np.ndarray, list[BondTyp
                               inertia_m4=(2 * rb_k) ** 3 * t / 12.0, meff_area_m2=meff_k,
                               ieff_m4=ieff_k)
                      for count, rb_k, length_k, meff_k, ieff_k in bins]
+
+
+# the bonds' own uniform numbers u (strength_scatter) come from this stream and the packing's
+# seed: the same u for a bond at every scatter (common random numbers), so a response is
+# smooth in the scatter and a sweep can fit it
+STRENGTH_STREAM = 48
+
+
+def strength_weights(n_bonds: int, seed: int) -> np.ndarray:
+    """Each bond's Weibull weight w = -ln(1 - u) / ln 2, in the packing's bond order: its
+    strength factor is w^strength_scatter (the deck raises it, so `lmp -var strength_scatter`
+    reaches every bond), a Weibull law of modulus m = 1 / strength_scatter and median 1."""
+    u = np.random.default_rng([STRENGTH_STREAM, seed]).random(n_bonds)
+    return -np.log1p(-u) / np.log(2.0)
+
+
+def bond_coeff_rows(types: list[BondType], type_of: np.ndarray, seed: int | None) -> list[dict]:
+    """The bond types as the bond_coeff template reads them; with a `seed` (a strength scatter:
+    one type per bond) each type also holds its bond's Weibull weight."""
+    rows = [dict(vars(t)) for t in types]      # asdict: 0.03 s of deep copies on C35
+    if seed is not None and len(type_of):
+        if len(types) != len(type_of):
+            raise ValueError("a strength scatter needs one bond type per bond")
+        for bond, w in enumerate(strength_weights(len(type_of), seed).tolist()):
+            rows[type_of[bond] - 1]["weight"] = w
+    return rows

@@ -16,11 +16,14 @@ from pathlib import Path
 
 import yaml
 
-PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta")
+PARAMETERS = ("E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta", "strength_scatter")
 # microparameters a study may leave out, with the value that keeps the paper's model: beta is
 # the moment-contribution factor of PFC's parallel bond (PFC 5 and later; the paper's PFC2D 3.1
-# has none, which is beta = 1)
-PARAMETER_DEFAULTS = {"beta": 1.0}
+# has none, which is beta = 1); strength_scatter 0 gives every bond the same strengths
+PARAMETER_DEFAULTS = {"beta": 1.0, "strength_scatter": 0.0}
+# ... and those shown (printed, tabled) only where they are not at that default, so a study
+# without a scatter prints what it printed before the scatter existed
+QUIET_PARAMETERS = ("strength_scatter",)
 DISPLACEMENTS = ("specimen", "platens")    # target.displacement: what the lab's gauge read
 SCENES = ("brazilian", "compression", "tension", "bending")   # the lab tests (scene.py)
 RECTANGLE_SCENES = ("compression", "tension", "bending")    # their specimen is a rectangle
@@ -166,9 +169,21 @@ class Microparameters:
     tau_c: float = key(REQUIRED, "bond shear strength: F_sc = tau_c A", "MPa", positive=True)
     beta: float = key(PARAMETER_DEFAULTS["beta"], "moment factor: a bond breaks where F/A + beta "
                       "M Rb / I = sigma_c (1: the paper's PFC2D 3.1)", "-", positive=True)
+    strength_scatter: float = key(
+        PARAMETER_DEFAULTS["strength_scatter"], "1 / m of a Weibull law of the bonds' strength "
+        "factor: each bond's sigma_c and tau_c times (-ln(1 - u) / ln 2)^strength_scatter, u "
+        "its own uniform number (median 1; 0: no scatter; 0.25 is m 4, a CoV of 28 %)", "-",
+        nonnegative=True, hi=1.0)
 
     def as_dict(self) -> dict:
         return {p: getattr(self, p) for p in PARAMETERS}
+
+
+def shown_parameters(x: dict, free=()) -> list[str]:
+    """The microparameters of `x` to print: all but a QUIET_PARAMETERS one at its default
+    (unless it is free)."""
+    return [p for p in PARAMETERS if p in x and not (
+        p in QUIET_PARAMETERS and p not in free and x[p] == PARAMETER_DEFAULTS[p])]
 
 
 PARAMETER_UNITS = {f.name: f.metadata["unit"] for f in fields(Microparameters)}
@@ -960,6 +975,11 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
     initial = Microparameters(**_parameters(path, "initial", raw["initial"], required=True))
 
     steps, fixed = _steps_and_fixed(path, raw, file_raw, initial)
+    if numerics.bond_types and (initial.strength_scatter or "strength_scatter" in steps
+                                or fixed.get("strength_scatter")):
+        raise StudyError(path, "numerics.bond_types", f"{numerics.bond_types} geometry bins "
+                         "share one strength a bin: a strength_scatter needs a type per bond "
+                         "(bond_types: 0)")
     constraints = _constraints(path, raw.get("constraints"))
     calibration = _section(path, "calibration", raw.get("calibration"))
     if "local_slopes_step" in (raw.get("calibration") or {}) and not calibration.local_slopes:

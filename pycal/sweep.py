@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 from .ensemble import run_ensembles
+from .optimize import PHYSICAL_LOWER
 from .run import check_runnable
 from .store import Store, state_hash
 from .study import PARAMETERS, Study, StudyError
@@ -49,7 +50,8 @@ def check_design(study: Study, points: list[dict]) -> None:
     X0 - 2 dX, the cheap one's X0 - dX)."""
     for x in points:
         for p, v in x.items():
-            if (p != "mu" and v <= 0) or (p == "mu" and v < 0):
+            # mu and strength_scatter may be 0 (no friction, no scatter); the rest are positive
+            if v < 0 or (v == 0 and PHYSICAL_LOWER[p] > 0):
                 raise StudyError(study.path, f"steps.{p}", f"the sweep reaches {p} = {v:g}, "
                                  f"outside its physical range: use a smaller step")
 

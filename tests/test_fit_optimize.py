@@ -22,7 +22,7 @@ from .conftest import pycal
 
 # The paper's printed numbers, kept inside the project (tests/data/paper.yaml cites the paper).
 PAPER = yaml.safe_load((Path(__file__).resolve().parent / "data" / "paper.yaml").read_text())
-X0 = {**PAPER["initial"], "beta": 1.0}       # Table 2 (PFC2D 3.1: no moment factor, beta 1)
+X0 = {**PAPER["initial"], "beta": 1.0, "strength_scatter": 0.0}   # Table 2 (PFC2D 3.1: beta 1, no scatter)
 A = PAPER["regression"]["F_max"]["coef"]                  # Table 3 / eq. 8
 B = PAPER["regression"]["d_max"]["coef"]                  # Table 3 / eq. 9
 A0 = PAPER["regression"]["F_max"]["intercept"]            # 3.41
@@ -211,7 +211,8 @@ def test_cli_fit_cuts_slopes_by_the_rule_of_the_study_s_design(tmp_path, design,
     line (R^2 1) by 0.05 kN/GPa, against means known to +-0.5 kN. Its slope's se from those
     errors is sqrt(1 / sum w (x - xm)^2) = sqrt(0.25 / 8) = 0.177, t = 0.28: the cheap design's
     rule (|t| >= 2, as calibrate applies it) cuts it, the paper's R^2 rule keeps it."""
-    base = {p: 1.0 for p in PARAMETERS} | {"E_c": 9.0, "sigma_c": 30.0, "tau_c": 45.0}
+    base = {p: 1.0 for p in PARAMETERS} | {"E_c": 9.0, "sigma_c": 30.0, "tau_c": 45.0,
+                                           "strength_scatter": 0.0}
     rows = [{**base, "E_c": e, "peak_load_kN": 10.0 + 0.05 * (e - 9.0),
              "peak_displacement_mm": 0.2 - 0.01 * (e - 9.0)} for e in (7.0, 9.0, 11.0)]
     rows += [{**base, "sigma_c": s, "peak_load_kN": 10.0 + 0.4 * (s - 30.0),
