@@ -20,17 +20,17 @@
    has converged when each response is within the tolerance or within the 95 % interval of
    the ensemble mean (combined with the target's own uncertainty), whichever is wider:
    chasing 0.3 % against a 7 % standard error buys nothing. The report says which bound held.
-5. Held out: the estimate is run on `calibration.holdout` fresh packings (seeds after the
-   ensemble's), never used above; their mean against the target is the figure to trust. A
-   verification stopped early (calibration.verify_precision_percent) stands only if that mean
-   is consistent with the target; else 1-5 run again without the early stop (`Calibration.run`).
+5. Held out: once every decision above is taken, the estimate is run on `calibration.holdout`
+   fresh packings (seeds after every seed the verification may reach), first run then and read
+   by nothing above: a prediction of the fitted tests on packings the calibration never saw,
+   its interval carrying their scatter and the estimate's covariance (Lab.holdout_verdicts),
+   judged by verdict.py's one rule. It decides nothing: it is the figure to trust.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -149,11 +149,7 @@ class Calibration:
         joint.check_tests(study)
         check_constraints(study)
         self.study, self.store, self.progress = study, store, progress
-        self._start_on(Lab(study, store, workers, scheduler))
-
-    def _start_on(self, lab: Lab) -> None:
-        """A pass of the phases from the start, on `lab` (its history empty)."""
-        self.lab = lab
+        self.lab = Lab(study, store, workers, scheduler)
         self._best: Step | None = None     # set by run()
         self.fits = []
         self.left_out = 0        # sweep points not quasi-static, left out of the fits
@@ -215,45 +211,10 @@ class Calibration:
         return self._best
 
     def run(self, iterations: int | None = None) -> dict:
-        """The whole calibration: its phases in turn, then the summary (calibrate --json).
-
-        With calibration.verify_precision_percent its early stop is provisional: when the
-        held-out check is not consistent with the target, the calibration runs again without
-        it, on the same store, so that its figures are those of the study without the key
-        (every run both make is read back; `_again_without_early_stop`)."""
+        """The whole calibration: its phases in turn, then the summary (calibrate --json)."""
         start = time.perf_counter()
         iterations = self.study.calibration.iterations if iterations is None else iterations
-        summary = self._run(iterations, start)
-        if self.study.calibration.verify_precision_percent:
-            if summary["holdout"]["consistent"]:
-                summary["early_stop"] = {"redone": False}
-            else:
-                summary = self._again_without_early_stop(summary, iterations, start)
-        return summary
-
-    def _again_without_early_stop(self, early: dict, iterations: int, start: float) -> dict:
-        """The calibration again on a Lab without the early stop (a fresh history and fits).
-        Stopped early, a verification may take as a match an estimate that more packings show
-        to miss: on the target battery 45 kN / 0.3 mm held out 8.0 % off so, where the rule to
-        precision_percent took one more secant step and held out consistent."""
-        first = self.lab
-        cal = self.study.calibration
-        plain = replace(self.study, calibration=replace(cal, verify_precision_percent=0.0))
-        self._start_on(Lab(plain, self.store, first.workers, first.scheduler))
-        summary = self._run(iterations, start)
-        summary["runs"] += first.runs
-        summary["runs_used"] = len(first.used | self.lab.used)
-        held = early["holdout"]["error_percent"]
-        summary["early_stop"] = {"redone": True, "estimate": early["estimate"],
-                                 "packings": early["packings"], "holdout": early["holdout"],
-                                 "runs": first.runs}
-        summary["notes"].insert(0, (
-            f"the verification's early stop (+-{cal.verify_precision_percent:g} %) led to an "
-            "estimate whose held-out check was not consistent with the target (errors "
-            + ", ".join(f"{k} {v:.1f} %" for k, v in held.items())
-            + f"): calibrated again with every verification to +-{cal.precision_percent:g} %; "
-            "these are that calibration's figures"))
-        return summary
+        return self._run(iterations, start)
 
     def _run(self, iterations: int, start: float) -> dict:
         """One pass of the phases on `self.lab`."""
@@ -407,12 +368,13 @@ class Calibration:
                                   "slopes")
                 centre_steps = last_steps
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
-        # 5. held out: fresh packings, never used above
-        held = lab.measure("holdout", best.x, "holdout",
-                           compliance=best.compliance_read_mm_per_kN)
         spread = lab.intervals(best, model_used, fit_used, centre_steps, self.notes)
         pinned = pinning(model_used, free, centre_steps, lab.fit_target, fit_used)
         pinned["needs"].update(spread.pop("unbounded"))     # too scattered to bound
+        # 5. held out, after every decision: fresh packings, a prediction of the fitted tests
+        held = lab.measure("holdout", best.x, "holdout",
+                           compliance=best.compliance_read_mm_per_kN)
+        checks = lab.holdout_verdicts(held, spread, model_used)
         return {
             "with_stiffness": stiffness_target(study, self.fits[-1], best.result, model_used,
                                                lab.target),
@@ -433,8 +395,8 @@ class Calibration:
             "compliance": compliance_summary(lab.fit_compliance, lab.main,
                                              best.compliance, self.notes),
             "responses": list(lab.responses),
-            "holdout": lab.holdout_summary(held),
-            "tests": lab.tests_table(best, held),
+            "holdout": lab.holdout_summary(held, checks),
+            "tests": lab.tests_table(best, held, checks),
             **lab.ensembles_summary(best, held),
             "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in lab.history),

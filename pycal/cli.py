@@ -358,14 +358,11 @@ def cmd_calibrate(args) -> int:
               f"{_num(h['peak_load_kN'])} +- {_num(h['peak_load_se_kN'])} kN at "
               f"{_num(h['peak_displacement_mm'])} +- {_num(h['peak_displacement_se_mm'])} mm; "
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
-              f"{h['error_percent']['displacement']:.1f} %; "
-              f"{'consistent' if h['consistent'] else 'NOT consistent'} with the target")
-        if (early := summary.get("early_stop")) and early["redone"]:
-            held = early["holdout"]["error_percent"]
-            print(f"the verification's early stop (+-{study.calibration.verify_precision_percent:g}"
-                  f" %) held out {held['load']:.1f} % and {held['displacement']:.1f} % off, NOT "
-                  "consistent: calibrated again with it off, and these are those figures "
-                  f"({early['runs']} of the runs were the early pass's)")
+              f"{h['error_percent']['displacement']:.1f} %: {_verdict_words(h['verdict'])}")
+        if not study.tests:
+            print("95 % interval of the held-out mean: " + "; ".join(
+                _check_text(name, h["checks"].get(key), unit) for name, key, unit in
+                zip(("load", "displacement"), summary["responses"], ("kN", "mm"), strict=True)))
         if (c := summary["compliance"])["mode"] == "fit":
             print("machine compliance, fitted to the crosshead's displacement: "
                   + compliance_text(c))
@@ -384,7 +381,7 @@ def cmd_calibrate(args) -> int:
                     f"{q} target {_num(r['target'])}, verified {_num(r['verified'])} +- "
                     f"{_num(r['verified_se'])}, held out {_num(r['holdout'])} +- "
                     f"{_num(r['holdout_se'])} "
-                    f"({'consistent' if r['consistent'] else 'NOT consistent'})"
+                    f"({_interval_text(r['holdout_check'])}{r['verdict']})"
                     for q, r in test["quantities"].items()))
         for text in summary["pinning"]["needs"].values():
             print(f"not identified: {text}")
@@ -399,6 +396,28 @@ def cmd_calibrate(args) -> int:
               "of valid tests", file=sys.stderr)
         return 1
     return 0 if summary["converged"] else 1
+
+
+def _verdict_words(word: str) -> str:
+    """A held-out check's verdict (verdict.py) as the CLI says it."""
+    return {"consistent": "consistent with the target",
+            "not consistent": "NOT consistent with the target",
+            "not known": "not known (the interval is wider than calibration.verdict_percent)"
+            }[word]
+
+
+def _interval_text(check: dict | None) -> str:
+    return "" if check is None else (f"[{_num(check['interval'][0])}, "
+                                     f"{_num(check['interval'][1])}], ")
+
+
+def _check_text(name: str, check: dict | None, unit: str) -> str:
+    """'load [25.1, 29.4] kN (held out +- 0.64, estimate +- 0.97)': the interval of a held-out
+    mean and the se of each of its parts."""
+    if check is None:
+        return f"{name}: none (no scatter measured)"
+    parts = ", ".join(f"{k} +- {_num(v)}" for k, v in check["parts_se"].items())
+    return f"{name} {_interval_text(check)[:-2]} {unit} ({parts})"
 
 
 def _per_test(members: list[dict], text) -> str:
@@ -491,7 +510,7 @@ def cmd_predict(args) -> int:
                          "its predictions may differ)")
     if not study.predictions:
         raise StudyError(study.path, "predict", "missing: the study has nothing to predict")
-    for key in ("estimate", "covariance", "pinned", "slope_steps"):
+    for key in ("estimate", "covariance", "covariance_parts", "pinned", "slope_steps"):
         if key not in summary:
             raise StudyError(str(path), key, "missing: calibrate again with this pycal")
     summary["predictions"] = _predict_into(study, Store(), summary, folder, args)

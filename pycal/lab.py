@@ -5,9 +5,10 @@ the machine compliance, keeps every step it measured, and judges a step against 
   estimate calibration.verify_packings (in batches of BATCH_PACKINGS up to max_packings with
   calibration.precision_percent, `Lab.stops`), the held-out check fresh seeds after every
   seed the verification may reach.
-- The judging: a response matches when it is within the tolerance or the 95 % interval of the
-  mean with the target's uncertainty, whichever is wider (`Lab.bounds`); a held-out mean is
-  consistent within Student's t on the Welch degrees of freedom of its parts (`Lab.consistent`).
+- The judging, by verdict.py's one rule: a response matches when it is within the tolerance or
+  the 95 % interval of the mean with the target's uncertainty, whichever is wider
+  (`Lab.matches`); the held-out check is a prediction of the fitted tests on fresh packings,
+  its interval carrying the estimate's covariance (`Lab.holdout_verdicts`).
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import joint
+from . import joint, verdict
 from .compliance import check_fit, fitted_compliance, readable
 from .ensemble import member, seeds, valid_count
-from .optimize import Z95, packings_dof, q95, uncertainty, welch_dof
+from .optimize import Z95, packings_dof, parameter_parts, uncertainty
 from .prefetch import Prefetch
 from .scene import se_key
 from .store import Store
@@ -258,7 +259,7 @@ class Lab:
 
     def clearly_misses(self, step: Step) -> bool:
         """Some response's mean is further from its target than the tolerance and is not
-        `consistent` with it (Student's t on the Welch degrees of freedom of the combined se):
+        consistent with it (`judge`: Student's t on the Welch degrees of freedom of its parts):
         the packings measured so far already place the target outside the estimate's interval.
         Student's t, not the 1.96 of `bounds`: on 8 packings the mean lies within 1.96 se only
         91 % of the time, and a false miss costs an iteration."""
@@ -266,7 +267,7 @@ class Lab:
             return False
         tol = self.study.calibration.tolerance_percent / 100
         return any(abs(step.result[r] - self.target[r]) > tol * abs(self.target[r])
-                   and not self.consistent(step.result, r)
+                   and self.judge(step.result, r).word == verdict.NOT_CONSISTENT
                    for r in self.responses if step.result.get(r) is not None)
 
     def count_runs(self, results: list[dict]) -> None:
@@ -276,13 +277,14 @@ class Lab:
 
     def bounds(self, step: Step) -> dict:
         """Per response, the distance from the target that counts as a match (same units): the
-        tolerance or the 95 % interval of the mean with the target's uncertainty, the wider."""
+        tolerance or the 95 % interval of the mean with the target's uncertainty (verdict.py's
+        one rule: Student's t on the Welch degrees of freedom of its parts), the wider."""
         tol = self.study.calibration.tolerance_percent / 100
         out = {}
         for r in self.responses:
-            interval = Z95 * self.combined_se(step.result, r)
-            out[r] = {"bound": max(tol * self.target[r], interval),
-                      "by": "interval" if interval > tol * self.target[r] else "tolerance"}
+            half = verdict.interval(self.se_parts(step.result, r))[2]
+            out[r] = {"bound": max(tol * self.target[r], half),
+                      "by": "interval" if half > tol * self.target[r] else "tolerance"}
         return out
 
     def se_parts(self, result: dict, r: str) -> list[tuple[float, float]]:
@@ -298,23 +300,24 @@ class Lab:
         return parts
 
     def combined_se(self, result: dict, r: str) -> float:
-        return math.sqrt(sum(se**2 for se, _ in self.se_parts(result, r)))
+        return verdict.interval(self.se_parts(result, r))[0]
 
     def combined_dof(self, result: dict, r: str) -> float:
         """The Welch degrees of freedom of `combined_se`."""
-        return welch_dof(self.se_parts(result, r))
+        return verdict.interval(self.se_parts(result, r))[1]
 
-    def consistent(self, result: dict, r: str) -> bool:
-        """The held-out mean agrees with the target: within the 95 % quantile of Student's t
-        (its Welch degrees of freedom) of their combined standard error."""
-        return bool(abs(result[r] - self.target[r])
-                    <= q95(self.combined_dof(result, r)) * self.combined_se(result, r))
+    def judge(self, result: dict, r: str) -> verdict.Verdict:
+        """An ensemble mean against its target on `se_parts` alone (the stop rule's view)."""
+        return verdict.judge(result[r] - self.target[r], self.se_parts(result, r))
 
     def matches(self, step: Step) -> bool:
+        """The stop rule (verdict.matches): every response within its `bounds`."""
         if step.result.get("status") != "ok":
             return False
-        return all(abs(step.result[r] - self.target[r]) <= b["bound"]
-                   for r, b in self.bounds(step).items())
+        tol = self.study.calibration.tolerance_percent / 100
+        return all(verdict.matches(step.result[r] - self.target[r],
+                                   self.se_parts(step.result, r), tol * abs(self.target[r]))
+                   for r in self.responses)
 
     def intervals(self, best: Step, model, fit, steps: dict, notes: list[str]) -> dict:
         """The estimate's 95 % intervals and covariance (optimize.uncertainty) from the
@@ -333,38 +336,74 @@ class Lab:
                          "measure no scatter (set specimen.ensemble, or the lab's sd)")
         return spread
 
-    def tests_table(self, best: Step, held: Step) -> dict:
+    def holdout_verdicts(self, held: Step, spread: dict, model) -> dict:
+        """The held-out check, a prediction of the fitted tests on fresh packings: per
+        response, its verdict (verdict.judge) and the parts its interval carries:
+        - the held-out packings' own se (n - 1 degrees of freedom);
+        - the estimate's: its covariance carried through the fitted slopes (`model`) that gave
+          its intervals (optimize.parameter_parts). The estimate was fitted to the target's
+          value, so the target's se is inside it (with the verified ensemble's), not beside;
+        - for a crosshead displacement read with a fitted compliance (not in the linear
+          model), the target's se and that C's, as `se_parts` has them.
+        A response the model does not fit, or a calibration that measured no covariance, takes
+        `se_parts` (the ensemble's, the target's). Not known: the interval of the mean is
+        wider than calibration.verdict_percent of the target."""
+        widest = self.study.calibration.verdict_percent / 100
+        parts_of = spread.get("covariance_parts") if spread.get("covariance") else None
+        free = self.study.free()
+        out = {}
+        for r in self.responses:
+            if held.result.get("status") != "ok" or held.result.get(r) is None or len(
+                    held.result.get("seeds") or []) < 2:
+                out[r] = None          # no scatter measured: no verdict
+                continue
+            own = self.se_parts(held.result, r)
+            if parts_of is not None and r in self.fitted:
+                slopes = {p: model.coefficients[r].get(p, 0.0) for p in free}
+                parts = {"held out": [own[0]], "estimate": parameter_parts(slopes, parts_of)}
+            else:
+                parts = {"held out": [own[0]], "target": [own[1]], "compliance": own[2:]}
+            v = verdict.judge(held.result[r] - self.target[r], [q for ps in parts.values()
+                                                                 for q in ps],
+                              widest * abs(self.target[r]))
+            out[r] = {"verdict": v.word, "interval": [held.result[r] - v.half_width,
+                                                      held.result[r] + v.half_width],
+                      "half_width": v.half_width, "dof": v.dof,
+                      "parts_se": {k: verdict.interval(ps)[0] for k, ps in parts.items() if ps}}
+        return out
+
+    def tests_table(self, best: Step, held: Step, verdicts: dict) -> dict:
         """Per test and quantity: the target, the verified and held-out means with their se,
-        their errors (%) and whether the held-out mean is consistent with the target."""
+        their errors (%) and the held-out check's verdict (`holdout_verdicts`)."""
         out = {}
         for name, test in self.study.named_tests():
             rows = {}
             for q in test.target.values():
                 key = joint.prefix(name) + q
                 v, h = best.result.get(key), held.result.get(key)
-                ok = held.result.get("status") == "ok" and h is not None and len(
-                    held.result.get("seeds") or []) > 1
                 rows[q] = {
                     "target": self.target[key], "target_se": self.target_se[key],
                     "verified": v, "verified_se": best.result.get(se_key(key)),
                     "verified_error_percent": best.errors.get(key),
                     "holdout": h, "holdout_se": held.result.get(se_key(key)),
                     "holdout_error_percent": held.errors.get(key),
-                    "consistent": bool(ok and self.consistent(held.result, key))}
+                    "holdout_check": verdicts.get(key),
+                    "verdict": (verdicts.get(key) or {}).get("verdict", verdict.NOT_KNOWN)}
             out[name or self.study.name] = {"scene": test.scene, "quantities": rows}
         return out
 
-    def holdout_summary(self, held: Step) -> dict:
+    def holdout_summary(self, held: Step, verdicts: dict) -> dict:
         r = held.result
         out = {"seeds": r.get("seeds"), "status": r["status"], "members": r.get("members"),
                **{k: r.get(k) for k in ("peak_load_kN", "peak_displacement_mm",
                                         "peak_load_se_kN", "peak_displacement_se_mm",
                                         "valid_fraction")},
-               "error_percent": held.error_percent()}
-        # consistent: every quantity (see `consistent`); a one-packing hold-out has no
-        # measured scatter, so it cannot be
-        out["consistent"] = bool(r["status"] == "ok" and len(r.get("seeds") or []) > 1 and all(
-            self.consistent(r, k) for k in self.responses))
+               "error_percent": held.error_percent(), "checks": verdicts}
+        # every quantity's verdict as one; a one-packing hold-out has no measured scatter, so
+        # its verdict is not known
+        out["verdict"] = verdict.overall((verdicts.get(k) or {}).get("verdict", verdict.NOT_KNOWN)
+                                         for k in self.responses)
+        out["consistent"] = out["verdict"] == verdict.CONSISTENT
         return out
 
     def ensembles_summary(self, best: Step, held: Step) -> dict:

@@ -266,7 +266,22 @@ def uncertainty(model: LinearModel, x: dict, free: list[str], steps: dict, targe
             "unbounded": unbounded,
             "singular_values": [float(v) for v in sv], "pinned_combinations": combinations,
             "covariance": {p: {q: float(covariance[i, j]) for j, q in enumerate(free)}
-                           for i, p in enumerate(free)}}
+                           for i, p in enumerate(free)},
+            # ... as a sum over the responses whose errors it carries (x_k's share of response
+            # r: gain[k, r] (y_r - y_hat_r)), so that a quantity carried through it knows its
+            # degrees of freedom (verdict.py): `parameter_parts`
+            "covariance_parts": [{"response": r, "gain": {p: float(gain[k, i])
+                                                          for k, p in enumerate(free)},
+                                  "se": math.sqrt(float(var_y[i])), "dof": dof[i]}
+                                 for i, r in enumerate(target)]}
+
+
+def parameter_parts(slopes: dict, covariance_parts: list[dict]) -> list[tuple[float, float]]:
+    """The estimate's uncertainty carried through a quantity's `slopes` (over the free
+    parameters): one part (se, dof) per response the estimate was fitted to, whose squares sum
+    to g^T Cov(x) g."""
+    return [(abs(sum(g * part["gain"].get(p, 0.0) for p, g in slopes.items())) * part["se"],
+             part["dof"]) for part in covariance_parts]
 
 
 def _pinned(jac: np.ndarray, w: np.ndarray, s: np.ndarray, free: list[str]):

@@ -7,17 +7,20 @@ calibration used), and is never fitted: the calibration does not read `predict:`
 prediction's target cannot move the estimate or any run before it.
 
 Each predicted quantity gets
-- the ensemble mean at the estimate and its se (the packings' scatter);
+- the ensemble mean at the estimate and its se (the packings' scatter, n - 1 degrees of
+  freedom);
 - the parameter uncertainty: the estimate's covariance C (optimize.uncertainty) carried through
   the prediction's own slopes g at the estimate, one +- step per free parameter (the steps the
   calibration's intervals stand on), on the prediction's first SLOPE_PACKINGS packings:
-  var = g^T C g. A parameter the calibration does not pin
-  has no covariance; a prediction that responds to one (by more than its ensemble se over a
-  step) gets no interval, and says which;
-- a 95 % prediction interval, mean +- t q95 sqrt(se^2 + var) (Student's t on the Welch degrees
-  of freedom of the two parts: n - 1 and infinite);
-- the target, the error, and whether the target lies within that interval widened by the
-  target's own se.
+  g^T C g, as one part per response the estimate was fitted to, each with that response's
+  degrees of freedom (optimize.parameter_parts);
+- a parameter the calibration does not pin has no covariance: the prediction's change over one
+  of its steps is carried as a part of its own, and the parameter named;
+- the slopes' own noise (their packings' own slopes scatter): se(g_p)^2 C_pp;
+- a 95 % interval of the mean, mean +- t q95 sqrt(sum of the parts) (Student's t on their Welch
+  degrees of freedom), and the verdict (verdict.py) on the distance from the target with the
+  target's own se added: not known when the interval is wider than
+  calibration.verdict_percent of the target.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ import math
 
 import numpy as np
 
+from . import verdict
 from .ensemble import run_ensembles
-from .optimize import PHYSICAL_LOWER, packings_dof, q95, welch_dof
+from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
 from .study import Study
 
@@ -55,14 +59,28 @@ def prediction_steps(summary: dict) -> dict:
             summary["slope_steps"].items()}
 
 
+def _slope_se(plus: dict, minus: dict, q: str, step: float) -> tuple[float, float]:
+    """The se of a +- step slope and its degrees of freedom, from the packings' own slopes (the
+    same seeds above and below): (a_k - b_k) / (2 step) per seed; none measured: (0, inf)."""
+    above = {m.get("seed"): m.get(q) for m in plus.get("members") or []}
+    below = {m.get("seed"): m.get(q) for m in minus.get("members") or []}
+    own = [(above[k] - below[k]) / (2 * step) for k in above
+           if above[k] is not None and below.get(k) is not None]
+    if len(own) < 2:
+        return 0.0, math.inf
+    return float(np.std(own, ddof=1) / math.sqrt(len(own))), packings_dof(len(own))
+
+
 def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, steps: dict,
-                 summary: dict, target: float, target_se: float, target_dof: float) -> dict:
+                 summary: dict, target: float, target_se: float, target_dof: float,
+                 widest_percent: float) -> dict:
     """One predicted quantity: the mean and se at the estimate, its slopes, the parameter part,
-    the 95 % interval and the target's place in it."""
+    the 95 % interval of the mean and its verdict (verdict.judge; not known when the interval
+    is wider than `widest_percent` of the target)."""
     mean, se = centre.get(q), centre.get(se_key(q)) or 0.0
     row = {"target": target, "target_se": target_se, "mean": mean, "se": se,
            "slopes": None, "parameter_se": None, "interval": None, "error_percent": None,
-           "consistent": None, "unpinned": []}
+           "verdict": verdict.NOT_KNOWN, "unpinned": [], "parts_se": {}}
     if mean is None or any(r.get(q) is None for r in (*plus, *minus)):
         row["note"] = "a run at the estimate or a step gave no value"
         return row
@@ -71,26 +89,37 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
     slopes = {p: (a[q] - b[q]) / (2 * steps[p]) for p, a, b in zip(free, plus, minus,
                                                                   strict=True)}
     row["slopes"] = slopes
-    # pinned: in the data's directions (a parameter too scattered to bound still has its
-    # covariance, so its share of the interval is carried, large as it is)
-    pinned, cov = summary["pinned"], summary.get("covariance")
-    row["unpinned"] = [p for p in free if not pinned.get(p)
-                       and abs(slopes[p] * steps[p]) > se]
-    if cov is None or row["unpinned"]:
-        row["note"] = ("no interval: it responds to " + ", ".join(row["unpinned"])
-                       + ", which the calibration does not pin" if row["unpinned"] else
-                       "no interval: the calibration measured no covariance")
+    parts_of = summary.get("covariance_parts") if summary.get("covariance") else None
+    if parts_of is None:
+        row["note"] = "no interval: the calibration measured no covariance"
         return row
-    g = np.array([slopes[p] for p in free])
-    c = np.array([[cov[p][r] for r in free] for p in free])
-    par_se = math.sqrt(max(float(g @ c @ g), 0.0))
-    n = len([m for m in centre.get("members") or [] if m.get("status") == "ok"]) or 1
-    own = [(se, packings_dof(n)), (par_se, math.inf)]
-    half = q95(welch_dof(own)) * math.hypot(se, par_se)
-    wide = q95(welch_dof([*own, (target_se, target_dof)])) * math.sqrt(
-        se**2 + par_se**2 + target_se**2)
-    row.update(parameter_se=par_se, interval=[mean - half, mean + half],
-               consistent=bool(abs(mean - target) <= wide))
+    # the estimate's covariance through the pinned parameters' slopes (a parameter too
+    # scattered to bound still has its covariance, so its share is carried, large as it is);
+    # a parameter the data does not pin has none: the prediction's dependence on it over one
+    # of the calibration's steps is carried as a part of its own (as if it were known to +-
+    # one step), and named
+    pinned = summary["pinned"]
+    row["unpinned"] = [p for p in free if not pinned.get(p)]
+    own = [(se, packings_dof(len([m for m in centre.get("members") or []
+                                  if m.get("status") == "ok"]) or 1))]
+    parameters = parameter_parts({p: g for p, g in slopes.items() if pinned.get(p)}, parts_of)
+    unpinned = [(abs(slopes[p] * steps[p]), math.inf) for p in row["unpinned"]]
+    # the slopes' own noise: var(g^T C g) from g's error, sum_p se(g_p)^2 C_pp
+    noise = []
+    for p, a, b in zip(free, plus, minus, strict=True):
+        g_se, g_dof = _slope_se(a, b, q, steps[p])
+        noise.append((g_se * math.sqrt(max(summary["covariance"][p][p], 0.0))
+                      if pinned.get(p) else g_se * steps[p], g_dof))
+    parts = {"packings": own, "estimate": parameters, "unpinned": unpinned,
+             "slopes' noise": noise}
+    mean_only = [x for ps in parts.values() for x in ps]
+    se_mean, dof, half = verdict.interval(mean_only)
+    v = verdict.judge(mean - target, [*mean_only, (target_se, target_dof)],
+                      widest_percent / 100 * abs(target))
+    row.update(parameter_se=verdict.interval(parameters)[0], interval=[mean - half, mean + half],
+               verdict=v.word, dof=dof, half_width=half,
+               parts_se={k: verdict.interval(ps)[0] for k, ps in parts.items()
+                         if verdict.interval(ps)[0] > 0})
     return row
 
 
@@ -121,7 +150,8 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
             "members": [{k: m.get(k) for k in ("seed", "status", "valid", "run_dir")}
                         for m in centre.get("members") or []],
             "quantities": {q: quantity_row(centre, plus, minus, q, steps, summary, v,
-                                           errors.get(q, 0.0), dofs.get(q, math.inf))
+                                           errors.get(q, 0.0), dofs.get(q, math.inf),
+                                           study.calibration.verdict_percent)
                            for q, v in values.items()}}
     return out
 
@@ -135,15 +165,15 @@ def prediction_lines(predictions: dict) -> list[str]:
                 lines.append(f"predicted {name}.{q}: no value ({r.get('note', p['status'])})")
                 continue
             n = len(p["seeds"] or [])
-            part = (f"; parameters +- {r['parameter_se']:.3g}; 95 % interval "
-                    f"[{r['interval'][0]:.4g}, {r['interval'][1]:.4g}]" if r["interval"]
-                    else f"; {r['note']}")
-            verdict = ("" if r["consistent"] is None else
-                       ", consistent" if r["consistent"] else ", NOT consistent")
+            parts = ", ".join(f"{k} +- {v:.3g}" for k, v in r["parts_se"].items())
+            part = (f"; 95 % interval of the mean [{r['interval'][0]:.4g}, "
+                    f"{r['interval'][1]:.4g}] ({parts})" if r["interval"] else f"; {r['note']}")
+            word = {"consistent": ", consistent", "not consistent": ", NOT consistent",
+                    "not known": ", not known"}[r["verdict"]]
             lines.append(
                 f"predicted {name}.{q} ({p['scene']}, {n} packings, valid "
                 f"{p['valid_fraction']:.2f}): {r['mean']:.4g} +- {r['se']:.3g}{part}; target "
-                f"{r['target']:.4g} ({p['source']}): error {r['error_percent']:+.1f} %{verdict}")
+                f"{r['target']:.4g} ({p['source']}): error {r['error_percent']:+.1f} %{word}")
     return lines
 
 
@@ -152,10 +182,13 @@ def predictions_markdown(predictions: dict, plotted: tuple = ()) -> str:
     of the predictions in `plotted` (prediction-NAME.png beside it)."""
     lines = ["## Predictions", "",
              "Tests the calibration never saw, run at the estimate on their own packings "
-             "(never fitted). The interval holds the packings' scatter and the estimate's "
-             "covariance carried through each prediction's own slopes.", "",
+             "(never fitted). The 95 % interval of the mean holds the packings' scatter, the "
+             "estimate's covariance carried through each prediction's own slopes, an unpinned "
+             "parameter's effect over one step and the slopes' own noise; a verdict is not "
+             "known when that interval is wider than calibration.verdict_percent of the "
+             "target.", "",
              "| prediction | scene | packings (valid) | mean +- se | parameters (se) | 95 % "
-             "interval | target (source) | error | consistent |",
+             "interval of the mean | target (source) | error | verdict |",
              "|---|---|---:|---:|---:|---:|---|---:|---|"]
     for name, p in predictions.items():
         for q, r in p["quantities"].items():
@@ -164,7 +197,7 @@ def predictions_markdown(predictions: dict, plotted: tuple = ()) -> str:
             mean = "-" if r["mean"] is None else f"{r['mean']:.4g} +- {r['se']:.3g}"
             par = "-" if r["parameter_se"] is None else f"{r['parameter_se']:.3g}"
             err = "-" if r["error_percent"] is None else f"{r['error_percent']:+.1f} %"
-            ok = {True: "yes", False: "**no**", None: "-"}[r["consistent"]]
+            ok = r["verdict"] if r["verdict"] != "not consistent" else "**not consistent**"
             lines.append(f"| {name}.{q} | {p['scene']} | {len(p['seeds'] or [])} "
                          f"({p['valid_fraction']:.2f}) | {mean} | {par} | {iv} | "
                          f"{r['target']:.4g} ({p['source']}) | {err} | {ok} |")

@@ -331,10 +331,15 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"{_fmt(hold['peak_load_se_kN'])} kN at {_fmt(hold['peak_displacement_mm'])} +- "
              f"{_fmt(hold['peak_displacement_se_mm'])} mm, errors "
              f"{hold['error_percent']['load']:.1f} % (load) and "
-             f"{hold['error_percent']['displacement']:.1f} % (displacement); "
-             f"{'consistent' if hold['consistent'] else 'NOT consistent'} with the target "
-             "within the 95 % quantile of Student's t (Welch's degrees of freedom) of their "
-             "combined standard error.", "",
+             f"{hold['error_percent']['displacement']:.1f} % (displacement): "
+             f"**{hold['verdict']}**. The held-out check is a prediction of the fitted tests on "
+             "packings the calibration never saw and decided nothing by: its 95 % interval of "
+             "the mean (Student's t on the Welch degrees of freedom of its parts) carries their "
+             "scatter and the estimate's covariance through the fitted slopes; not known: "
+             f"wider than {study.calibration.verdict_percent:g} % of the target "
+             "(calibration.verdict_percent).", "",
+             *(f"- {name}: {_check_cell(hold['checks'].get(key))}" for name, key in
+               zip(("load", "displacement"), cal.lab.load_keys, strict=True)), "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
@@ -504,7 +509,8 @@ def _tests_lines(summary: dict) -> list[str]:
     """Per test and quantity: target, verified and held-out means, errors, consistency."""
     lines = ["## Every test's quantities", "",
              "| test | quantity | target +- se | verified +- se | error % | held out +- se | "
-             "error % | consistent |", "|---|---|---:|---:|---:|---:|---:|---|"]
+             "error % | 95 % interval of the held-out mean | verdict |",
+             "|---|---|---:|---:|---:|---:|---:|---|---|"]
     for name, test in summary.get("tests", {}).items():
         for q, row in test["quantities"].items():
             lines.append(
@@ -512,8 +518,18 @@ def _tests_lines(summary: dict) -> list[str]:
                 f"{_fmt(row['target_se'])} | {_fmt(row['verified'])} +- "
                 f"{_fmt(row['verified_se'])} | {_fmt(row['verified_error_percent'])} | "
                 f"{_fmt(row['holdout'])} +- {_fmt(row['holdout_se'])} | "
-                f"{_fmt(row['holdout_error_percent'])} | {row['consistent']} |")
+                f"{_fmt(row['holdout_error_percent'])} | {_check_cell(row['holdout_check'])} "
+                f"| {row['verdict']} |")
     return lines + [""]
+
+
+def _check_cell(check: dict | None) -> str:
+    """A held-out check's interval and the se of each of its parts (Lab.holdout_verdicts)."""
+    if check is None:
+        return "none (no scatter measured)"
+    parts = ", ".join(f"{k} +- {_fmt(v)}" for k, v in check["parts_se"].items())
+    return (f"[{_fmt(check['interval'][0])}, {_fmt(check['interval'][1])}] ({parts}; "
+            f"{check['dof']:.3g} degrees of freedom)")
 
 
 def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:

@@ -256,10 +256,12 @@ class Calibration:
                                    nonnegative=True, hi=100)
     verify_precision_percent: float = key(0.0, "> precision_percent: the verification may stop "
                                           "at this coarser half-width once every mean is within "
-                                          "precision_percent of its target (0: no early stop); "
-                                          "a held-out check not consistent with the target "
-                                          "calibrates again without it", "%", nonnegative=True,
-                                          hi=100)
+                                          "precision_percent of its target (0: no early stop)",
+                                          "%", nonnegative=True, hi=100)
+    verdict_percent: float = key(10.0, "a held-out check or prediction whose 95 % interval of "
+                                 "the mean is wider than this (% of its target) is not known: "
+                                 "it could not tell a miss of that size from a match", "%",
+                                 positive=True, hi=100)
     max_packings: int = key(48, "... or this many packings are in (each of the two)", "-",
                             integer=True, lo=2, hi=256)
     design: str = key("paper", "the sweep: paper (X0, +-D, +-2D; the R^2 rule) or cheap (X0, "

@@ -362,70 +362,76 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     study = load_study(_predicting_quick(tmp_path, 12.0, "c"))
     test = study.predictions[0][1]
     free = list(first["slope_steps"])
-    g = []
+    g, noise = {}, {}
     for p in free:
         step = min(first["slope_steps"][p], 0.5 * (first["estimate"][p] - 1e-3))
         up, down = run_ensembles(
             [test.with_microparameters(**{**first["estimate"], p: first["estimate"][p] + s})
              for s in (step, -step)], Store(store_root), progress=False, offset=1000, count=2)
-        means = [np.mean([json.loads((Path(m["run_dir"]) / "result.json").read_text())[
-            "tensile_strength_MPa"] for m in r["members"]]) for r in (up, down)]
-        g.append((means[0] - means[1]) / (2 * step))
-    cov = np.array([[first["covariance"][p][q] for q in free] for p in free])
-    var = float(np.array(g) @ cov @ np.array(g))
+        values = [[json.loads((Path(m["run_dir"]) / "result.json").read_text())[
+            "tensile_strength_MPa"] for m in r["members"]] for r in (up, down)]
+        own = [(a - b) / (2 * step) for a, b in zip(*values, strict=True)]
+        g[p] = (np.mean(values[0]) - np.mean(values[1])) / (2 * step)
+        noise[p] = (np.std(own, ddof=1) / math.sqrt(2), step)     # the slope's se, 1 dof
+    pinned = [p for p in free if first["pinned"][p]]
+    cov = np.array([[first["covariance"][p][q] for q in pinned] for p in pinned])
+    gp = np.array([g[p] for p in pinned])
+    var = float(gp @ cov @ gp)
     assert row["parameter_se"] == pytest.approx(math.sqrt(var), rel=1e-9)
-    dof = (se**2 + var) ** 2 / (se**4 / 2)        # Welch: the packings' part has 2 dof
-    half = stats.t.ppf(0.975, dof) * math.sqrt(se**2 + var)
+    # the parts, each (variance, dof): the packings' (2 dof), the estimate's per fitted
+    # response, an unpinned parameter's change over a step (known), the slopes' noise (1 dof)
+    parts = [(se**2, 2)]
+    parts += [((sum(gp[i] * c["gain"][p] for i, p in enumerate(pinned)) * c["se"]) ** 2,
+               c["dof"]) for c in first["covariance_parts"]]
+    parts += [((g[p] * first["slope_steps"][p]) ** 2, math.inf) for p in free
+              if p not in pinned]
+    parts += [((n_se * (math.sqrt(first["covariance"][p][p]) if p in pinned else step)) ** 2,
+               1) for p, (n_se, step) in noise.items()]
+    total = sum(v for v, _ in parts)
+    dof = total**2 / sum(v**2 / d for v, d in parts if v > 0 and not math.isinf(d))
+    half = stats.t.ppf(0.975, dof) * math.sqrt(total)
     assert row["interval"] == pytest.approx([row["mean"] - half, row["mean"] + half], rel=1e-9)
-    assert row["consistent"] is bool(abs(row["mean"] - 12.0) <= half)
+    assert (row["verdict"] == "not consistent") is bool(abs(row["mean"] - 12.0) > half)
     # report.md's Predictions section shows the prediction's ensemble curves beside it
     report = Path(first["report"])
     assert "## Predictions" in report.read_text()
     assert "](prediction-tension.png)" in report.read_text()
     assert (report.parent / "prediction-tension.png").read_bytes()[:4] == b"\x89PNG"
-    assert second["predictions"]["tension"]["quantities"]["tensile_strength_MPa"][
-        "consistent"] is bool(abs(row["mean"] - 99.0) <= half)
+    assert (second["predictions"]["tension"]["quantities"]["tensile_strength_MPa"][
+        "verdict"] == "not consistent") is bool(abs(row["mean"] - 99.0) > half)
 
 
 @pytest.mark.slow
-def test_an_early_stop_whose_hold_out_misses_is_calibrated_again_without_it(tmp_path, store):
-    """calibration.verify_precision_percent is provisional. _quick_on_two against displacements
-    of 0.16-0.19 mm, verified to 10 % (early stop 30 %, at most 14 packings): stopped early,
-    the verification takes an estimate whose held-out displacement misses the target, so the
-    calibration runs again to 10 %, and its figures are those of the same study without the
-    key, calibrated afterwards in this store (which then starts no run: the fallback made all
-    of them). The early pass's miss is recomputed here from its held-out means: Welch's t on
-    the held-out se (n - 1 dof) and the four lab values' se (3 dof)."""
-    from scipy import stats
-
-    raw = _quick_on_two()
-    lab_disp = [0.19, 0.16, 0.17, 0.18]
-    raw["target"]["peak_displacement_mm"] = lab_disp
-    raw["calibration"] = {**raw.get("calibration", {}), "precision_percent": 10,
-                          "max_packings": 14}
-    plain_path = write_study(tmp_path, raw, "plain")
-    raw["calibration"]["verify_precision_percent"] = 30
-    summary = Calibration(load_study(write_study(tmp_path, raw, "early")), store, workers=2,
-                          progress=False).run()
-    early = summary["early_stop"]
-    assert early["redone"]
-    held = early["holdout"]
-    n = len(held["seeds"])
-    se_h, se_t = held["peak_displacement_se_mm"], np.std(lab_disp, ddof=1) / 2
-    dof = (se_h**2 + se_t**2) ** 2 / (se_h**4 / (n - 1) + se_t**4 / 3)
-    assert abs(held["peak_displacement_mm"] - np.mean(lab_disp)) > stats.t.ppf(
-        0.975, dof) * math.hypot(se_h, se_t)
-    plain = Calibration(load_study(plain_path), store, workers=2, progress=False).run()
-    assert plain["runs"] == 0
-    for key in ("estimate", "interval", "verified", "holdout", "error_percent", "packings"):
-        figures = [{k: v for k, v in out[key].items() if k != "wall_s"}   # how long it took
-                   for out in (summary, plain)]
-        assert figures[0] == figures[1], key
-    # the early stop did decide something: another estimate, on fewer packings
-    assert early["estimate"] != plain["estimate"]
-    assert early["packings"]["verified"] < plain["packings"]["verified"]
-    assert "early_stop" not in plain and summary["notes"][0].startswith(
-        "the verification's early stop (+-30 %)")
+def test_the_hold_out_decides_nothing(tmp_path):
+    """_tiny_quick on an empty store: the held-out packings are first run once the estimate is
+    fixed (their runs are the last the calibration made, and no step before the hold-out ran
+    on their seeds). Then one held-out run's peak load is halved in the store and the study
+    calibrated again from it: no run starts, everything before the hold-out is the same to the
+    bit, and the held-out mean is the changed members' mean, recomputed here."""
+    store = Store(tmp_path / "runs")
+    path = _tiny_quick(tmp_path, "held")
+    cal = Calibration(load_study(path), store, workers=2, progress=False)
+    first = cal.run()
+    held = first["holdout"]
+    assert cal.lab.history[-1].kind == "holdout"
+    for step in cal.lab.history[:-1]:
+        assert not set(step.result.get("seeds") or []) & set(held["seeds"]), step.kind
+    made = sorted(store.root.glob("*/result.json"), key=lambda f: f.stat().st_mtime)
+    held_files = [Path(m["run_dir"]) / "result.json" for m in held["members"]]
+    assert set(made[-len(held_files):]) == set(held_files)
+    changed = json.loads(held_files[0].read_text())
+    changed["peak_load_kN"] *= 0.5
+    held_files[0].write_text(json.dumps(changed))
+    again = Calibration(load_study(path), store, workers=2, progress=False).run()
+    assert again["runs"] == 0
+    for key in ("estimate", "interval", "covariance", "error_percent", "iterations", "jump",
+                "converged", "pinning"):
+        assert again[key] == first[key], key
+    assert ({k: v for k, v in again["verified"].items() if k != "wall_s"}
+            == {k: v for k, v in first["verified"].items() if k != "wall_s"})
+    loads = [json.loads(f.read_text())["peak_load_kN"] for f in held_files]
+    assert again["holdout"]["peak_load_kN"] == pytest.approx(np.mean(loads), rel=1e-12)
+    assert again["holdout"]["peak_load_kN"] < first["holdout"]["peak_load_kN"]
 
 
 def _tiny_quick(tmp_path, folder: str):

@@ -22,7 +22,8 @@ from .conftest import pycal
 
 # The paper's printed numbers, kept inside the project (tests/data/paper.yaml cites the paper).
 PAPER = yaml.safe_load((Path(__file__).resolve().parent / "data" / "paper.yaml").read_text())
-X0 = {**PAPER["initial"], "beta": 1.0, "strength_scatter": 0.0}   # Table 2 (PFC2D 3.1: beta 1, no scatter)
+# Table 2 (PFC2D 3.1: no moment factor, beta 1; no strength scatter)
+X0 = {**PAPER["initial"], "beta": 1.0, "strength_scatter": 0.0}
 A = PAPER["regression"]["F_max"]["coef"]                  # Table 3 / eq. 8
 B = PAPER["regression"]["d_max"]["coef"]                  # Table 3 / eq. 9
 A0 = PAPER["regression"]["F_max"]["intercept"]            # 3.41

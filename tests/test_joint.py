@@ -14,6 +14,7 @@ import yaml
 from pycal import joint
 from pycal.calibrate import Calibration
 from pycal.compliance import fitted_compliance
+from pycal.lab import Step
 from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
@@ -306,17 +307,21 @@ def test_a_held_out_crosshead_reading_carries_the_fitted_compliance_s_error(tmp_
     assert cal.lab.combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
 
 
-def test_a_held_out_mean_is_consistent_within_student_s_t_of_its_combined_se(tmp_path, store):
-    """A held-out mean 0.22 kN off an exact target, its se 0.1 kN: on 8 packings (7 dof, t
-    2.3646 from the t table) 0.236 kN covers it; on 100 (t 1.9842) 0.198 kN does not. Two se
-    (0.2 kN), the rule before, would call both inconsistent."""
+def test_the_lab_judges_a_mean_and_stops_on_student_s_t_of_its_combined_se(tmp_path, store):
+    """A mean 0.22 kN off an exact target, its se 0.1 kN: on 8 packings (7 dof, t 2.3646 from
+    the t table) 0.236 kN covers it, and the stop rule takes it as a match although it is
+    further off than the tolerance (2 % of 7 kN, 0.14 kN); on 100 (t 1.9842) 0.198 kN does not.
+    The 1.96 se of the stop rule before (0.196 kN) would call both misses."""
     cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
     lab = cal.lab
     assert lab.target["split.peak_load_kN"] == 7.0 and lab.target_se["split.peak_load_kN"] == 0
     for packings, consistent in ((8, True), (100, False)):
         held = {"seeds": list(range(1, packings + 1)), "split.peak_load_kN": 7.22,
                 "split.peak_load_se_kN": 0.1}
-        assert cal.lab.consistent(held, "split.peak_load_kN") is consistent, packings
+        assert lab.judge(held, "split.peak_load_kN").consistent is consistent, packings
+        bound = lab.bounds(Step("estimate", {}, {**held, **{
+            r: lab.target[r] for r in lab.responses if r != "split.peak_load_kN"}}))
+        assert (bound["split.peak_load_kN"]["bound"] >= 0.22) is consistent, packings
 
 
 COMPLIANT = _mutated(lambda r: (

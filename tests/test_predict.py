@@ -80,33 +80,58 @@ def test_pycal_predict_refuses_a_folder_that_is_no_calibration_or_not_this_study
 
 
 def _row(slope_kn: float, identified_kn: bool):
-    """A prediction of mean 4.0 +- 0.1 on 5 packings, slopes 0.5 per E_c (pinned, variance 0.04)
-    and `slope_kn` per kn_ks (step 0.5 each)."""
+    """A prediction of mean 4.0 +- 0.1 on 5 packings, slopes 0.5 per E_c (pinned, variance
+    0.04: one fitted response of se 0.2 and gain 1, infinite dof) and `slope_kn` per kn_ks
+    (step 0.5 each); the slopes' runs carry no members, so no slope noise is measured."""
     members = [{"status": "ok"}] * 5
     centre = {"q_MPa": 4.0, "q_se_MPa": 0.1, "members": members}
     plus = [{"q_MPa": 4.0 + 0.5 * 0.5}, {"q_MPa": 4.0 + slope_kn * 0.5}]
     minus = [{"q_MPa": 4.0 - 0.5 * 0.5}, {"q_MPa": 4.0 - slope_kn * 0.5}]
     summary = {"pinned": {"E_c": True, "kn_ks": identified_kn},
                "covariance": {"E_c": {"E_c": 0.04, "kn_ks": 0.0},
-                              "kn_ks": {"E_c": 0.0, "kn_ks": 0.0}}}
+                              "kn_ks": {"E_c": 0.0, "kn_ks": 0.0}},
+               "covariance_parts": [{"response": "y", "gain": {"E_c": 1.0, "kn_ks": 0.0},
+                                     "se": 0.2, "dof": float("inf")}]}
     return quantity_row(centre, plus, minus, "q_MPa", {"E_c": 0.5, "kn_ks": 0.5}, summary,
-                        3.0, 0.0, float("inf"))
+                        3.0, 0.0, float("inf"), 100.0)
 
 
-def test_a_prediction_that_responds_to_an_unpinned_parameter_gets_no_interval():
-    # kn_ks moves it by 0.38 x 0.5 = 0.19 over a step, more than its se 0.1
-    unbounded = _row(0.38, identified_kn=False)
-    assert unbounded["interval"] is None and unbounded["unpinned"] == ["kn_ks"]
-    assert "kn_ks, which the calibration does not pin" in unbounded["note"]
-    # 0.18 x 0.5 = 0.09: within the packings' se, so it does not count
-    bounded = _row(0.18, identified_kn=False)
-    assert bounded["unpinned"] == [] and bounded["interval"] is not None
-    # the parameter part: slope 0.5 per E_c, variance 0.04: se 0.1; with the packings' 0.1,
-    # sqrt(0.02), on Welch's dof (0.02^2 / (1e-4^2 / 4) = 16): t 2.1199 (the t table)
+def test_a_prediction_carries_an_unpinned_parameter_s_change_over_a_step():
+    """The parameter part: slope 0.5 per E_c, variance 0.04: se 0.1; with the packings' 0.1,
+    sqrt(0.02), on Welch's dof (0.02^2 / (1e-4^2 / 4) = 16): t 2.1199 (the t table). An
+    unpinned kn_ks that moves it by 0.38 x 0.5 = 0.19 over a step adds a known part of 0.19:
+    sqrt(0.0561) on 0.0561^2 / (1e-4^2 / 4) = 126 dof, t 1.9790 (between the table's 1.9799
+    at 120 and 1.9600 at infinity)."""
+    bounded = _row(0.38, identified_kn=True)
+    assert bounded["unpinned"] == []
     half = bounded["interval"][1] - 4.0
     assert bounded["parameter_se"] == pytest.approx(0.1, rel=1e-12)
     assert half == pytest.approx(2.1199 * 0.02 ** 0.5, rel=1e-4)
-    assert bounded["consistent"] is False and bounded["error_percent"] == pytest.approx(100 / 3)
+    assert bounded["verdict"] == "not consistent"
+    assert bounded["error_percent"] == pytest.approx(100 / 3)
+    unpinned = _row(0.38, identified_kn=False)
+    assert unpinned["unpinned"] == ["kn_ks"] and unpinned["parts_se"]["unpinned"] == (
+        pytest.approx(0.19, rel=1e-12))
+    assert unpinned["interval"][1] - 4.0 == pytest.approx(1.9790 * 0.0561 ** 0.5, rel=1e-4)
+
+
+def test_a_prediction_wider_than_its_precision_is_not_known():
+    """The same prediction (half-width 2.1199 sqrt(0.02) = 0.2998), its target 3.0 moved to
+    3.9 (0.1 away, inside it): consistent when 0.2998 is within the widest (10 % of 3.9 is
+    0.39), not known when it is not (5 %: 0.195)."""
+    for widest, word in ((10.0, "consistent"), (5.0, "not known")):
+        members = [{"status": "ok"}] * 5
+        row = quantity_row({"q_MPa": 4.0, "q_se_MPa": 0.1, "members": members},
+                           [{"q_MPa": 4.25}, {"q_MPa": 4.19}], [{"q_MPa": 3.75}, {"q_MPa": 3.81}],
+                           "q_MPa", {"E_c": 0.5, "kn_ks": 0.5},
+                           {"pinned": {"E_c": True, "kn_ks": True},
+                            "covariance": {"E_c": {"E_c": 0.04, "kn_ks": 0.0},
+                                           "kn_ks": {"E_c": 0.0, "kn_ks": 0.0}},
+                            "covariance_parts": [{"response": "y",
+                                                  "gain": {"E_c": 1.0, "kn_ks": 0.0},
+                                                  "se": 0.2, "dof": float("inf")}]},
+                           3.9, 0.0, float("inf"), widest)
+        assert row["verdict"] == word, widest
 
 
 def _fake_run(folder, header, rows, result):
