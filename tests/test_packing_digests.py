@@ -33,6 +33,8 @@ DIGESTS = {
     "c35-flat": C35_DISC,
     "c35-joint/splitting": C35_DISC,
     "c35-joint/compression": C35_RECTANGLE,
+    "c35-weakest/splitting": C35_DISC,
+    "c35-weakest/compression": C35_RECTANGLE,
     "quick": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
     "small": "c038d47f4486d2d45a3f000ab4d032fc7b66e7b95adc3e4d61d31c280b06db25",
     "small-bending": "8ef89a782188d0d96005556c9bd24d54641009b4de6f31f813f199dde925edb5",
