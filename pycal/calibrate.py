@@ -414,7 +414,7 @@ PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_k
                "peak_displacement_se_mm", "peak_load_cov", "valid", "valid_fraction",
                "invalid_reason", "members", "seeds", "wall_s", "run_dir",
                "splitting_strength_MPa", "platen_displacement_mm", "specimen_displacement_mm",
-               "lateral_expansion_mm", "counts")
+               "lateral_expansion_mm")
 
 
 def _public(result: dict) -> dict:

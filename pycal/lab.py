@@ -81,17 +81,6 @@ def half_width_percent(result: dict, key: str) -> float:
     return 100 * Z95 * se / abs(mean)
 
 
-def measured_count(result: dict, key: str) -> int:
-    """How many packings an ensemble mean `key` stands on: its counted members (a lab's mean
-    holds the valid tests only), else every seed run."""
-    count = (result.get("counts") or {}).get(key)
-    if count is not None:
-        return count
-    members = result.get("members")
-    return (sum(m.get("status") == "ok" for m in members) if members
-            else len(result.get("seeds") or []))
-
-
 def validity_warning(valid_fraction: float | None, packings: int) -> str | None:
     """The warning for an estimate whose packings are too seldom valid tests (None if not)."""
     if valid_fraction is None or valid_fraction >= VALID_FRACTION_REQUIRED:
@@ -135,19 +124,17 @@ class Lab:
         self.prefetch = Prefetch() if scheduler is None and local_cores > 1 else None
 
     def run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
-            record: bool = True, compliance: float | None = None,
-            lab_mean: bool = False) -> Step:
+            record: bool = True, compliance: float | None = None) -> Step:
         """One state point on every test (`plan(test)`: its seed offset and packings; default
         its ensemble; `jump_only`: the tests the jump aims, judged by its two quantities).
         With calibration.compliance: fit the crosshead's reading takes `compliance` (mm/kN),
-        or, when None, the compliance fitted to this very result. `lab_mean`: the means of the
-        valid tests alone (ensemble.aggregate), as at the estimate."""
+        or, when None, the compliance fitted to this very result."""
         only = self.jump_tests if jump_only else None
         fitted_c = None
         study = self.study if compliance is None else self.with_compliance(compliance)
         result = joint.run_points(study, [x], self.store, only=only, plan=plan,
                                   workers=self.workers, scheduler=self.scheduler,
-                                  progress=False, lab_mean=lab_mean)[0]
+                                  progress=False)[0]
         self.count_runs([result])
         if (self.fit_compliance and compliance is None and not jump_only
                 and result["status"] == "ok"):
@@ -156,8 +143,7 @@ class Lab:
             # the same stored runs, read with C F added
             result = joint.run_points(self.with_compliance(readable(fitted_c["mm_per_kN"])),
                                       [x], self.store, plan=plan, workers=self.workers,
-                                      scheduler=self.scheduler, progress=False,
-                                      lab_mean=lab_mean)[0]
+                                      scheduler=self.scheduler, progress=False)[0]
         elif compliance is not None:
             fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None, "dof": math.inf}
         aims = ({k: self.target[k] for k in self.jump_keys} if jump_only else self.target)
@@ -241,7 +227,7 @@ class Lab:
             self.build_ahead(*([(stage, batch + 1)] if cal.precision_percent else []),
                              *([("holdout", 0)] if stage == "verify" else []))
             step = self.run(kind, x, plan=self.plan(stage, batch), record=False,
-                            compliance=compliance, lab_mean=True)
+                            compliance=compliance)
             if not cal.precision_percent or self.stops(step, stage):
                 break
             batch += 1
@@ -306,7 +292,7 @@ class Lab:
         its degrees of freedom: the ensemble's own (n - 1), the target's, and for a crosshead
         displacement read with a fitted compliance, that C's (its se times the mean load: the
         held-out packings are read with the verified ensemble's C)."""
-        parts = [(result.get(se_key(r)) or 0.0, packings_dof(measured_count(result, r))),
+        parts = [(result.get(se_key(r)) or 0.0, packings_dof(len(result.get("seeds") or []))),
                  (self.target_se[r], self.target_dof[r])]
         if self.compliance_se is not None and r == self.load_keys[1]:
             parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
@@ -367,8 +353,8 @@ class Lab:
         free = self.study.free()
         out = {}
         for r in self.responses:
-            if (held.result.get("status") != "ok" or held.result.get(r) is None
-                    or measured_count(held.result, r) < 2):
+            if held.result.get("status") != "ok" or held.result.get(r) is None or len(
+                    held.result.get("seeds") or []) < 2:
                 out[r] = None          # no scatter measured: no verdict
                 continue
             own = self.se_parts(held.result, r)
@@ -426,10 +412,7 @@ class Lab:
         verified, held_seeds = best.result.get("seeds") or [], held.result.get("seeds") or []
         fraction = best.result.get("valid_fraction")
         return {"packings": {"sweep": self.study.specimen.ensemble, "verified": len(verified),
-                             "holdout": len(held_seeds),
-                             # the valid tests the splitting test's mean load stands on
-                             "verified_counted": measured_count(best.result, self.load_keys[0]),
-                             "holdout_counted": measured_count(held.result, self.load_keys[0])},
+                             "holdout": len(held_seeds)},
                 "half_width_percent": {
                     "verified": half_width_percent(best.result, self.load_keys[0]),
                     "holdout": half_width_percent(held.result, self.load_keys[0])},

@@ -31,7 +31,6 @@ import numpy as np
 
 from . import verdict
 from .ensemble import run_ensembles
-from .lab import measured_count
 from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
 from .study import Study
@@ -101,7 +100,8 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
     # one step), and named
     pinned = summary["pinned"]
     row["unpinned"] = [p for p in free if not pinned.get(p)]
-    own = [(se, packings_dof(measured_count(centre, q)))]
+    own = [(se, packings_dof(len([m for m in centre.get("members") or []
+                                  if m.get("status") == "ok"]) or 1))]
     parameters = parameter_parts({p: g for p, g in slopes.items() if pinned.get(p)}, parts_of)
     unpinned = [(abs(slopes[p] * steps[p]), math.inf) for p in row["unpinned"]]
     # the slopes' own noise: var(g^T C g) from g's error, sum_p se(g_p)^2 C_pp
@@ -134,13 +134,9 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
                for x in points]
     counts = [None if k == 0 else min(SLOPE_PACKINGS, test.specimen.ensemble)
               for _, test, _ in study.predictions for k in range(len(points))]
-    # the prediction's mean is a lab's (its valid tests); the slopes' runs keep every member,
-    # the same packings above and below (common random numbers)
     results = run_ensembles(studies, store, workers=workers, scheduler=scheduler,
                             progress=progress, label="predictions",
-                            offset=PREDICTION_SEED_OFFSET, count=counts,
-                            lab_mean=[k == 0 for _ in study.predictions
-                                      for k in range(len(points))])
+                            offset=PREDICTION_SEED_OFFSET, count=counts)
     out = {}
     for i, (name, test, source) in enumerate(study.predictions):
         mine = results[i * len(points): (i + 1) * len(points)]
