@@ -70,7 +70,7 @@ def main() -> None:
               f"{s['estimate']['E_c']:.4g} | {s['estimate']['sigma_c']:.4g} | "
               f"{v['peak_load_kN']:.4g} | {hw['verified']:.1f} % | {h['peak_load_kN']:.4g} | "
               f"{hw['holdout']:.1f} % | {h['error_percent']['load']:.1f} % | "
-              f"{h['consistent']} | {v['valid_fraction']:.2f}, {h['valid_fraction']:.2f} |",
+              f"{h['verdict']} | {v['valid_fraction']:.2f}, {h['valid_fraction']:.2f} |",
               flush=True)
 
 

@@ -6,9 +6,8 @@
 
 Per target: the jump's landing error (its best run, one packing), the runs and wall time, the
 exit code `pycal calibrate` would give (0 converged, 1 not), the iterations and packings, the
-verified and held-out errors, whether the held-out check is consistent, whether the
-verification's early stop was kept or redone (its held-out check missed) and the valid
-fractions. `--jump-only` runs the jump alone (it
+verified and held-out errors, the held-out check's verdict (consistent, not consistent or not
+known: verdict.py) and the valid fractions. `--jump-only` runs the jump alone (it
 also works on an older checkout, for a before/after table: PYTHONPATH=OLD_CHECKOUT). Last, the
 mean wall of one C35 run on this machine (the runs' own wall times), so that walls compare
 across machines.
@@ -54,9 +53,9 @@ def main() -> None:
     else:
         print("| target (kN / mm) | jump landing (load, disp. %) | runs | wall (s) | exit | "
               "iterations | packings (verified / held out) | verified errors (load, disp. %) "
-              "| held-out errors (load, disp. %) | held out consistent | early stop | valid "
+              "| held-out errors (load, disp. %) | held-out verdict | valid "
               "(verified, held out) | stopped |")
-        print("|---|---|---:|---:|---:|---:|---|---|---|---|---|---|---|")
+        print("|---|---|---:|---:|---:|---:|---|---|---|---|---|---|")
     for text in args.targets:
         load, disp = text.split("/")
         study = load_study(C35, [f"target.peak_load_kN={load}",
@@ -89,16 +88,13 @@ def main() -> None:
         walls += run_walls(cal.lab.used)
         if s is None:
             print(f"| {text} | - | {cal.lab.runs} | {wall:.0f} | {code} | - | - | - | - | - | "
-                  f"- | - | {stopped} |", flush=True)
+                  f"- | {stopped} |", flush=True)
             continue
         e, h, n = s["error_percent"], s["holdout"], s["packings"]
-        # the verification's early stop: kept, or redone (its held-out check missed), or not set
-        early = {None: "-", False: "kept", True: "redone"}[(s.get("early_stop") or {}).get(
-            "redone")]
         print(f"| {text} | {_landing(cal)} | {s['runs_used']} | {wall:.0f} | {code} | "
               f"{s['iterations']} | {n['verified']} / {n['holdout']} | "
               f"{e['load']:.1f}, {e['displacement']:.1f} | {h['error_percent']['load']:.1f}, "
-              f"{h['error_percent']['displacement']:.1f} | {h['consistent']} | {early} | "
+              f"{h['error_percent']['displacement']:.1f} | {h['verdict']} | "
               f"{s['valid_fraction']:.2f}, {h['valid_fraction']:.2f} | |", flush=True)
     if walls:
         print(f"\nmean wall of one C35 run on this machine: {sum(walls) / len(walls):.2f} s "

@@ -70,8 +70,7 @@ def main() -> None:
             for q, r in t["quantities"].items():
                 print(f"{test} {q}: target {r['target']:.4g} +- {r['target_se']:.2g}, verified "
                       f"{r['verified']:.4g} +- {r['verified_se']:.2g}, held out "
-                      f"{r['holdout']:.4g} +- {r['holdout_se']:.2g}, consistent "
-                      f"{r['consistent']}")
+                      f"{r['holdout']:.4g} +- {r['holdout_se']:.2g}, {r['verdict']}")
 
 
 if __name__ == "__main__":

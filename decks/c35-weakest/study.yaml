@@ -96,9 +96,9 @@ predict:
       porosity: 0.16
       density_kg_m3: 2400
       seed: 1
-      ensemble: 16             # 16, not c35-joint's 8: only about half of these rectangles
-    loading:                   # break between the grips' middle half (a valid test), and a
-      drop_fraction: 0.3       # lab's mean needs half of them valid (docs/limits.md)
+      ensemble: 16             # 16, not c35-joint's 8: at this point only 3 of 8 of these
+    loading:                   # rectangles broke within the grips' middle half (a valid test)
+      drop_fraction: 0.3
       fast_factor: 8           # two speeds (x8 to 0.7): at this estimate 8 packings peaked the
       slow_from: 0.7           # same as at one speed, +0.07 +- 0.2 %, in a fifth of the steps
     target:                    # (benchmarks/protocol.py --test direct_tension)
