@@ -308,9 +308,9 @@ NEEDS = {
              "tau_c there (docs/model.md, the map)",
     "beta": "a compression test would: its strength follows beta far more than the splitting "
             "load does",
-    "strength_scatter": "a compression test would: the bonds' scatter lowers a splitting and "
-                        "a tension test's strength more than the compressive strength "
-                        "(docs/model.md, the weakest link)"}
+    "strength_scatter": "a direct tension test would: the bonds' scatter lowers its strength "
+                        "about three times as much as the splitting strength, and raises the "
+                        "UCS a little (docs/model.md, the weakest link)"}
 RESPONDS = 0.05      # a scaled slope below this (of the strongest) is no response
 
 
