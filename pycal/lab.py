@@ -369,7 +369,8 @@ class Lab:
             out[r] = {"verdict": v.word, "interval": [held.result[r] - v.half_width,
                                                       held.result[r] + v.half_width],
                       "half_width": v.half_width, "dof": v.dof,
-                      "parts_se": {k: verdict.interval(ps)[0] for k, ps in parts.items() if ps}}
+                      "parts_se": {k: verdict.interval(ps)[0] for k, ps in parts.items()
+                                   if verdict.interval(ps)[0] > 0}}
         return out
 
     def tests_table(self, best: Step, held: Step, verdicts: dict) -> dict:

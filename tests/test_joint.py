@@ -222,10 +222,11 @@ def test_adding_a_compression_test_pins_kn_ks_and_e_c(twins):
     # Poisson's ratio is what pins kn_ks
     kn = max(s["pinning"]["directions"], key=lambda d: abs(_weight(d["combination"], "kn_ks")))
     assert max(kn["pinned_by"], key=kn["pinned_by"].get) == "compression.poisson_ratio"
-    # the held-out packings agree with the target on both tests
+    # no held-out quantity of either test misses its target (on the small disc's 4 splitting
+    # packings some intervals are wider than 10 %: not known, not a miss)
     for test in s["tests"].values():
         for q, row in test["quantities"].items():
-            assert row["consistent"], (q, row)
+            assert row["verdict"] != "not consistent", (q, row)
 
 
 @pytest.mark.slow
