@@ -75,6 +75,13 @@ CASES = {
     "zero where positive": (_set(["initial", "sigma_c"], 0.0), "initial.sigma_c", "positive"),
     "moment factor zero": (_set(["initial", "beta"], 0.0), "initial.beta", "positive"),
     "moment factor negative": (_set(["initial", "beta"], -0.3), "initial.beta", "positive"),
+    "strength scatter negative": (_set(["initial", "strength_scatter"], -0.1),
+                                  "initial.strength_scatter", "negative"),
+    "strength scatter past m 1": (_set(["initial", "strength_scatter"], 1.5),
+                                  "initial.strength_scatter", "at most 1"),
+    "strength scatter on binned bonds": (lambda r: r.update(
+        initial={**r["initial"], "strength_scatter": 0.2}, numerics={"bond_types": 8}),
+        "numerics.bond_types", "a type per bond"),
     "negative where positive": (_set(["specimen", "thickness_mm"], -5.0),
                                 "specimen.thickness_mm", "positive"),
     "radius range backwards": (lambda r: r["specimen"].update(radius_min_mm=1.5,
