@@ -17,6 +17,9 @@ Each predicted quantity gets
 - a parameter the calibration does not pin has no covariance: the prediction's change over one
   of its steps is carried as a part of its own, and the parameter named;
 - the slopes' own noise (their packings' own slopes scatter): se(g_p)^2 C_pp;
+- with calibration.precision_percent, the ensemble at the estimate grows by BATCH_PACKINGS
+  packings until each target quantity's 95 % half-width is within it (`_imprecise`), as the
+  held-out check does; without it, the prediction's own specimen.ensemble;
 - a 95 % interval of the mean, mean +- t q95 sqrt(sum of the parts) (Student's t on their Welch
   degrees of freedom), and the verdict (verdict.py) on the distance from the target with the
   target's own se added: not known when the interval is wider than
@@ -31,6 +34,7 @@ import numpy as np
 
 from . import verdict
 from .ensemble import run_ensembles
+from .lab import BATCH_PACKINGS, half_width_percent
 from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
 from .study import Study
@@ -137,6 +141,8 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
     results = run_ensembles(studies, store, workers=workers, scheduler=scheduler,
                             progress=progress, label="predictions",
                             offset=PREDICTION_SEED_OFFSET, count=counts)
+    _measure_to_precision(study, store, studies, results, len(points), workers=workers,
+                          scheduler=scheduler, progress=progress)
     out = {}
     for i, (name, test, source) in enumerate(study.predictions):
         mine = results[i * len(points): (i + 1) * len(points)]
@@ -154,6 +160,39 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
                                            study.calibration.verdict_percent)
                            for q, v in values.items()}}
     return out
+
+
+def _imprecise(study: Study, test: Study, centre: dict) -> bool:
+    """With calibration.precision_percent, whether a prediction's ensemble at the estimate
+    needs another batch: some target quantity's 95 % half-width (1.96 se / mean, the
+    precision rule's count, lab.half_width_percent) is wider than the precision, and fewer than
+    calibration.max_packings packings are in (a run that failed stops it)."""
+    cal = study.calibration
+    if not cal.precision_percent or centre.get("status") != "ok" or len(
+            centre.get("seeds") or []) >= cal.max_packings:
+        return False
+    return any(half_width_percent(centre, q) > cal.precision_percent
+               for q in test.target.values())
+
+
+def _measure_to_precision(study: Study, store, studies: list, results: list, points: int,
+                          **kwargs) -> None:
+    """Each prediction's ensemble at the estimate, in batches of BATCH_PACKINGS more packings
+    until `_imprecise` says no more, as the held-out check; its result replaces the first in
+    `results`. The slopes keep their SLOPE_PACKINGS packings."""
+    while True:
+        grow = [i for i, (_, test, _) in enumerate(study.predictions)
+                if _imprecise(study, test, results[i * points])]
+        if not grow:
+            return
+        more = run_ensembles(
+            [studies[i * points] for i in grow], store, label="predictions",
+            offset=PREDICTION_SEED_OFFSET,
+            count=[min(len(results[i * points]["seeds"]) + BATCH_PACKINGS,
+                       study.calibration.max_packings) for i in grow], **kwargs)
+        for i, r in zip(grow, more, strict=True):
+            r["runs"] += results[i * points]["runs"]
+            results[i * points] = r
 
 
 def prediction_lines(predictions: dict) -> list[str]:

@@ -402,6 +402,36 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 
 
 @pytest.mark.slow
+def test_a_prediction_runs_packings_until_its_mean_is_known_to_the_precision(tmp_path):
+    """With calibration.precision_percent, a prediction's ensemble at the estimate grows by 4
+    packings at a time (3, 7, 11, 15; max_packings 16) until its quantity's 95 % half-width,
+    1.96 se / mean, recomputed here from the members' result files, is within the precision:
+    the small rectangle's direct tension at 12 % (measured: 15.6 % on 3 packings, 13.6 on 7,
+    10.5 on 11, so it stops at 11, short of the cap)."""
+    from pycal.predict import run_predictions
+
+    path = _predicting_quick(tmp_path, 12.0, "precise")
+    study = load_study(path, ["calibration.precision_percent=12",
+                              "calibration.max_packings=16"])
+    summary = {"estimate": study.initial.as_dict(), "slope_steps": {}, "pinned": {},
+               "covariance": None}
+    pred = run_predictions(study, Store(tmp_path / "runs"), summary, workers=2)["tension"]
+    strengths = [json.loads((Path(m["run_dir"]) / "result.json").read_text())[
+        "tensile_strength_MPa"] for m in pred["members"]]
+
+    def half(values) -> float:
+        return 100 * 1.959964 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(
+            values)
+
+    n = len(strengths)
+    assert n in (3, 7, 11, 15) and pred["seeds"] == list(range(1001, 1001 + n))
+    assert half(strengths) <= 12
+    assert all(half(strengths[:k]) > 12 for k in (3, 7, 11) if k < n)
+    assert pred["quantities"]["tensile_strength_MPa"]["mean"] == pytest.approx(
+        np.mean(strengths), rel=1e-12)
+
+
+@pytest.mark.slow
 def test_the_hold_out_decides_nothing(tmp_path):
     """_tiny_quick on an empty store: the held-out packings are first run once the estimate is
     fixed (their runs are the last the calibration made, and no step before the hold-out ran
