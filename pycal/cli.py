@@ -194,7 +194,7 @@ def _sweep_table(study, store) -> Path:
 
 
 def cmd_sweep(args) -> int:
-    study = _single_test(load_study(args.study), "sweep")
+    study = _single_test(load_study(args.study, args.overrides), "sweep")
     from .store import Store
     from .sweep import sweep
 
@@ -304,7 +304,7 @@ def _estimate_folder(fit, study) -> Path:
 
 
 def cmd_calibrate(args) -> int:
-    study = load_study(args.study)
+    study = load_study(args.study, args.overrides)
     from .calibrate import Calibration, CalibrationStopped, runs_text
     from .report import compliance_text, write_report, write_stopped
     from .store import Store, state_hash
@@ -598,6 +598,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "iterate, report")):
         p = sub.add_parser(name, help=text)
         p.add_argument("study")
+        _add_set(p)
         p.add_argument("--workers", type=_count_arg(1), default=None,
                        help="local parallel runs (default: one per core)")
         _add_scheduler(p)

@@ -432,6 +432,25 @@ def test_a_prediction_runs_packings_until_its_mean_is_known_to_the_precision(tmp
 
 
 @pytest.mark.slow
+def test_calibrate_takes_set_as_the_study_file_would(tmp_path):
+    """`pycal calibrate STUDY --set calibration.holdout=4` is the study with that key: the
+    same estimate and verified figures as without it (every run read back), a hold-out of 4
+    fresh packings where the study's own is its ensemble's 2 (seeds right after the
+    verification's), and its own calibration folder."""
+    store = tmp_path / "runs"
+    path = _tiny_quick(tmp_path, "setter")
+    plain = json.loads(pycal("calibrate", path, "--json", "--workers", "2", store=store,
+                             check=True).stdout.strip().splitlines()[-1])
+    four = json.loads(pycal("calibrate", path, "--set", "calibration.holdout=4", "--json",
+                           "--workers", "2", store=store, check=True
+                           ).stdout.strip().splitlines()[-1])
+    assert four["estimate"] == plain["estimate"] and four["verified"]["members"] == plain[
+        "verified"]["members"]
+    assert plain["holdout"]["seeds"] == [3, 4] and four["holdout"]["seeds"] == [3, 4, 5, 6]
+    assert Path(four["report"]).parent != Path(plain["report"]).parent
+
+
+@pytest.mark.slow
 def test_the_hold_out_decides_nothing(tmp_path):
     """_tiny_quick on an empty store: the held-out packings are first run once the estimate is
     fixed (their runs are the last the calibration made, and no step before the hold-out ran
