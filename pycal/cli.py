@@ -381,7 +381,8 @@ def cmd_calibrate(args) -> int:
                     f"{q} target {_num(r['target'])}, verified {_num(r['verified'])} +- "
                     f"{_num(r['verified_se'])}, held out {_num(r['holdout'])} +- "
                     f"{_num(r['holdout_se'])} "
-                    f"({_interval_text(r['holdout_check'])}{r['verdict']})"
+                    f"({_interval_text(r['holdout_check']) + ', ' if r['holdout_check'] else ''}"
+                    f"{r['verdict']})"
                     for q, r in test["quantities"].items()))
         for text in summary["pinning"]["needs"].values():
             print(f"not identified: {text}")
@@ -406,9 +407,8 @@ def _verdict_words(word: str) -> str:
             }[word]
 
 
-def _interval_text(check: dict | None) -> str:
-    return "" if check is None else (f"[{_num(check['interval'][0])}, "
-                                     f"{_num(check['interval'][1])}], ")
+def _interval_text(check: dict) -> str:
+    return f"[{_num(check['interval'][0])}, {_num(check['interval'][1])}]"
 
 
 def _check_text(name: str, check: dict | None, unit: str) -> str:
@@ -417,7 +417,7 @@ def _check_text(name: str, check: dict | None, unit: str) -> str:
     if check is None:
         return f"{name}: none (no scatter measured)"
     parts = ", ".join(f"{k} +- {_num(v)}" for k, v in check["parts_se"].items())
-    return f"{name} {_interval_text(check)[:-2]} {unit} ({parts})"
+    return f"{name} {_interval_text(check)} {unit} ({parts})"
 
 
 def _per_test(members: list[dict], text) -> str:

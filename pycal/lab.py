@@ -282,9 +282,9 @@ class Lab:
         tol = self.study.calibration.tolerance_percent / 100
         out = {}
         for r in self.responses:
-            half = verdict.interval(self.se_parts(step.result, r))[2]
-            out[r] = {"bound": max(tol * self.target[r], half),
-                      "by": "interval" if half > tol * self.target[r] else "tolerance"}
+            tolerance = tol * abs(self.target[r])
+            bound = verdict.match_bound(self.se_parts(step.result, r), tolerance)
+            out[r] = {"bound": bound, "by": "interval" if bound > tolerance else "tolerance"}
         return out
 
     def se_parts(self, result: dict, r: str) -> list[tuple[float, float]]:
@@ -311,13 +311,11 @@ class Lab:
         return verdict.judge(result[r] - self.target[r], self.se_parts(result, r))
 
     def matches(self, step: Step) -> bool:
-        """The stop rule (verdict.matches): every response within its `bounds`."""
+        """The stop rule (verdict.match_bound): every response within its `bounds`."""
         if step.result.get("status") != "ok":
             return False
-        tol = self.study.calibration.tolerance_percent / 100
-        return all(verdict.matches(step.result[r] - self.target[r],
-                                   self.se_parts(step.result, r), tol * abs(self.target[r]))
-                   for r in self.responses)
+        return all(abs(step.result[r] - self.target[r]) <= b["bound"]
+                   for r, b in self.bounds(step).items())
 
     def intervals(self, best: Step, model, fit, steps: dict, notes: list[str]) -> dict:
         """The estimate's 95 % intervals and covariance (optimize.uncertainty) from the
@@ -369,8 +367,7 @@ class Lab:
             out[r] = {"verdict": v.word, "interval": [held.result[r] - v.half_width,
                                                       held.result[r] + v.half_width],
                       "half_width": v.half_width, "dof": v.dof,
-                      "parts_se": {k: verdict.interval(ps)[0] for k, ps in parts.items()
-                                   if verdict.interval(ps)[0] > 0}}
+                      "parts_se": verdict.part_ses(parts)}
         return out
 
     def tests_table(self, best: Step, held: Step, verdicts: dict) -> dict:

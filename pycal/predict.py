@@ -122,8 +122,7 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
                       widest_percent / 100 * abs(target))
     row.update(parameter_se=verdict.interval(parameters)[0], interval=[mean - half, mean + half],
                verdict=v.word, dof=dof, half_width=half,
-               parts_se={k: verdict.interval(ps)[0] for k, ps in parts.items()
-                         if verdict.interval(ps)[0] > 0})
+               parts_se=verdict.part_ses(parts))
     return row
 
 

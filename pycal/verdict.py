@@ -57,9 +57,14 @@ def judge(distance: float, parts, widest: float | None = None) -> Verdict:
     return Verdict(word, distance, se, dof, half)
 
 
-def matches(distance: float, parts, tolerance: float) -> bool:
-    """The stop rule: within the interval of `judge`, or within `tolerance` (same units)."""
-    return abs(distance) <= max(tolerance, interval(parts)[2])
+def match_bound(parts, tolerance: float) -> float:
+    """The stop rule's bound: the interval of `judge`, or `tolerance` (same units), the wider."""
+    return max(tolerance, interval(parts)[2])
+
+
+def part_ses(parts: dict) -> dict:
+    """Each named group of parts' combined se, those that carry any (for printing)."""
+    return {k: se for k, ps in parts.items() if (se := interval(ps)[0]) > 0}
 
 
 def overall(words) -> str:

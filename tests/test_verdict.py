@@ -48,9 +48,9 @@ def test_a_wide_interval_is_not_known_and_a_miss_outside_it_is_still_a_miss():
 def test_the_stop_rule_matches_within_the_same_interval_or_the_tolerance():
     """0.22 off, se 0.1 on 8 packings: a match by the interval (2.3646 x 0.1) at a tolerance of
     0.1; on 100 packings only a tolerance of 0.22 or more matches."""
-    assert verdict.matches(0.22, [(0.1, 7)], tolerance=0.1)
-    assert not verdict.matches(0.22, [(0.1, 99)], tolerance=0.1)
-    assert verdict.matches(0.22, [(0.1, 99)], tolerance=0.22)
+    assert 0.22 <= verdict.match_bound([(0.1, 7)], tolerance=0.1)
+    assert not 0.22 <= verdict.match_bound([(0.1, 99)], tolerance=0.1)
+    assert 0.22 <= verdict.match_bound([(0.1, 99)], tolerance=0.22)
 
 
 def test_several_verdicts_make_one():
