@@ -291,3 +291,21 @@ def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp
 
 
 PRESS_PRECISION = 11    # the first four packings give 10.5 %, eight 15.3 %, twelve 10.9 %
+
+
+@pytest.mark.parametrize(("half_percent", "word"), [(9.5, "consistent"), (10.5, "not known")])
+def test_a_held_out_check_wider_than_the_default_verdict_percent_is_not_known(
+        store, half_percent, word):
+    """calibration.verdict_percent, 10 by default: a held-out mean exactly at the small study's
+    7 kN on 8 packings, its se set so that the 95 % half-width (t 2.3646 at 7 dof, the t table)
+    is 9.5 % or 10.5 % of the target; no covariance, so the interval is the held-out packings'
+    own (and the exact target's)."""
+    lab = _calibration(store).lab
+    se = half_percent / 100 * 7.0 / 2.3646
+    held = Step("holdout", {}, {"status": "ok", "seeds": list(range(101, 109)),
+                                "peak_load_kN": 7.0, "peak_load_se_kN": se,
+                                "peak_displacement_mm": 0.15, "peak_displacement_se_mm": 1e-4})
+    checks = lab.holdout_verdicts(held, {"covariance": None}, None)
+    assert checks["peak_load_kN"]["half_width"] == pytest.approx(half_percent / 100 * 7.0,
+                                                                 rel=1e-4)
+    assert checks["peak_load_kN"]["verdict"] == word
