@@ -37,6 +37,7 @@ import numpy as np
 from . import joint
 from . import jump as jump_rules
 from .compliance import compliance_summary
+from .ensemble import LAB_FLOOR
 from .fit import fit_table, stiffness_target
 from .lab import Lab, Step
 from .optimize import LinearModel, misfit, pinning, solve
@@ -291,7 +292,7 @@ class Calibration:
         else:
             best = verified
             current = verified
-        anchor = current if current.result.get("status") == "ok" else verified
+        anchor = current if current.measured else verified
         return fit, best, anchor
 
     def _iterate(self, best: Step, anchor: Step, fit, centre_steps: dict, iterations: int):
@@ -305,9 +306,14 @@ class Calibration:
         done, radius = 0, TRUST_RADIUS
         fit_used = fit
         while not self.lab.matches(best) and done < iterations:
+            if not best.measured:
+                # no lab mean to correct from (fewer valid tests than ensemble.LAB_FLOOR)
+                self.notes.append("no mean of valid tests at the best point (fewer than "
+                                  f"{LAB_FLOOR} valid tests): stopped there")
+                break
             done += 1
             latest = self.lab.history[-1]
-            if latest.result["status"] == "ok" and anchor is not latest:
+            if latest.measured and anchor.measured and anchor is not latest:
                 dz = np.array([latest.x[p] - anchor.x[p] for p in free]) / scale
                 dy = latest.response - anchor.response
                 if dz @ dz > 0:
@@ -414,7 +420,7 @@ PUBLIC_KEYS = ("status", "peak_load_kN", "peak_displacement_mm", "peak_load_se_k
                "peak_displacement_se_mm", "peak_load_cov", "valid", "valid_fraction",
                "invalid_reason", "members", "seeds", "wall_s", "run_dir",
                "splitting_strength_MPa", "platen_displacement_mm", "specimen_displacement_mm",
-               "lateral_expansion_mm")
+               "lateral_expansion_mm", "counts")
 
 
 def _public(result: dict) -> dict:

@@ -306,6 +306,7 @@ def _estimate_folder(fit, study) -> Path:
 def cmd_calibrate(args) -> int:
     study = load_study(args.study, args.overrides)
     from .calibrate import Calibration, CalibrationStopped, runs_text
+    from .ensemble import mean_label
     from .report import compliance_text, write_report, write_stopped
     from .store import Store, state_hash
 
@@ -346,15 +347,18 @@ def cmd_calibrate(args) -> int:
                 p)) else " (not identified)" if not summary["identified"].get(p, True) else "")
             for p, val in summary["estimate"].items()
             if p in shown_parameters(summary["estimate"], summary["interval"])))
-        spread = (f"({n}-packing mean) {v['peak_load_kN']:.4g} +- {_num(v['peak_load_se_kN'])}"
-                  f" kN at {v['peak_displacement_mm']:.4g} +- "
+        mean_of = mean_label(n, summary["packings"]["verified_counted"])
+        spread = (f"({mean_of}) {_num(v['peak_load_kN'])} +- {_num(v['peak_load_se_kN'])}"
+                  f" kN at {_num(v['peak_displacement_mm'])} +- "
                   f"{_num(v['peak_displacement_se_mm'])} mm" if n > 1 else
-                  f"(one packing) {v['peak_load_kN']:.4g} kN at "
-                  f"{v['peak_displacement_mm']:.4g} mm")
+                  f"(one packing) {_num(v['peak_load_kN'])} kN at "
+                  f"{_num(v['peak_displacement_mm'])} mm")
         print(f"verified {spread}; errors load {e['load']:.2f} %, "
               f"displacement {e['displacement']:.2f} %; {runs_text(summary)}, "
               f"{summary['iterations']} iterations, {summary['wall_s']:.0f} s")
-        print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}): "
+        held_counted, held_n = summary["packings"]["holdout_counted"], len(h["seeds"] or [])
+        print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}"
+              + ("" if held_counted == held_n else f"; the {held_counted} valid tests") + "): "
               f"{_num(h['peak_load_kN'])} +- {_num(h['peak_load_se_kN'])} kN at "
               f"{_num(h['peak_displacement_mm'])} +- {_num(h['peak_displacement_se_mm'])} mm; "
               f"errors load {h['error_percent']['load']:.1f} %, displacement "

@@ -46,7 +46,8 @@ def fitted_compliance(test_result: dict, target_mm: float, target_se_mm: float,
     standard error is a ratio estimator's, sd(d_i + C F_i) / (sqrt(n) mean F) (the packings'
     load and travel scatter together), with the target's own se / mean F in quadrature.
     `test_result` is the splitting test's ensemble result read with C = 0."""
-    ok = [m for m in test_result["members"] if m["status"] == "ok"]
+    # the members its mean counts (a lab's mean: the valid tests)
+    ok = [m for m in test_result["members"] if m["status"] == "ok" and m.get("counted", True)]
     load = np.array([m["peak_load_kN"] for m in ok])
     travel = np.array([m["peak_displacement_mm"] for m in ok])
     c = (target_mm - travel.mean()) / load.mean()

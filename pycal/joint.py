@@ -94,10 +94,12 @@ def stack(named: list[tuple[str, Study, dict]]) -> dict:
     """One state point's stacked result from its tests' ensemble results."""
     first = next((r for _, t, r in named if t.scene == "brazilian"), named[0][2])
     out = dict(first)
+    out["counts"] = {}
     for name, test, r in named:
         for q in scene_of(test).quantities:
             out[prefix(name) + q] = r.get(q)
             out[se_key(prefix(name) + q)] = r.get(se_key(q))
+            out["counts"][prefix(name) + q] = (r.get("counts") or {}).get(q)
     statuses = [r["status"] for _, _, r in named]
     out["status"] = min(statuses, key=SEVERITY.index)
     out["reason"] = "; ".join(f"{n}: {r['reason']}" for n, _, r in named if r.get("reason"))

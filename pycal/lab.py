@@ -54,6 +54,13 @@ class Step:
         return None if self.compliance is None else readable(self.compliance["mm_per_kN"])
 
     @property
+    def measured(self) -> bool:
+        """Its runs are ok and every response has a value (a lab's mean of fewer valid tests
+        than ensemble.LAB_FLOOR has none)."""
+        return (self.result.get("status") == "ok"
+                and all(self.result.get(r) is not None for r in self.responses))
+
+    @property
     def response(self) -> np.ndarray:
         return np.array([self.result[r] for r in self.responses])
 
@@ -79,6 +86,17 @@ def half_width_percent(result: dict, key: str) -> float:
     if not mean or se is None or len(result.get("seeds") or []) < 2:
         return float("inf")
     return 100 * Z95 * se / abs(mean)
+
+
+def measured_count(result: dict, key: str) -> int:
+    """How many packings an ensemble mean `key` stands on: its counted members (a lab's mean
+    holds the valid tests only), else every seed run."""
+    count = (result.get("counts") or {}).get(key)
+    if count is not None:
+        return count
+    members = result.get("members")
+    return (sum(m.get("status") == "ok" for m in members) if members
+            else len(result.get("seeds") or []))
 
 
 def validity_warning(valid_fraction: float | None, packings: int) -> str | None:
@@ -124,26 +142,30 @@ class Lab:
         self.prefetch = Prefetch() if scheduler is None and local_cores > 1 else None
 
     def run(self, kind: str, x: dict, plan=None, jump_only: bool = False,
-            record: bool = True, compliance: float | None = None) -> Step:
+            record: bool = True, compliance: float | None = None,
+            lab_mean: bool = False) -> Step:
         """One state point on every test (`plan(test)`: its seed offset and packings; default
         its ensemble; `jump_only`: the tests the jump aims, judged by its two quantities).
         With calibration.compliance: fit the crosshead's reading takes `compliance` (mm/kN),
-        or, when None, the compliance fitted to this very result."""
+        or, when None, the compliance fitted to this very result. `lab_mean`: the means of the
+        valid tests alone (ensemble.aggregate), as at the estimate."""
         only = self.jump_tests if jump_only else None
         fitted_c = None
         study = self.study if compliance is None else self.with_compliance(compliance)
         result = joint.run_points(study, [x], self.store, only=only, plan=plan,
                                   workers=self.workers, scheduler=self.scheduler,
-                                  progress=False)[0]
+                                  progress=False, lab_mean=lab_mean)[0]
         self.count_runs([result])
         if (self.fit_compliance and compliance is None and not jump_only
-                and result["status"] == "ok"):
+                and result["status"] == "ok"
+                and result["tests"][self.jump_test].get("peak_load_kN") is not None):
             fitted_c = fitted_compliance(result["tests"][self.jump_test], *(
                 f[self.load_keys[1]] for f in (self.target, self.target_se, self.target_dof)))
             # the same stored runs, read with C F added
             result = joint.run_points(self.with_compliance(readable(fitted_c["mm_per_kN"])),
                                       [x], self.store, plan=plan, workers=self.workers,
-                                      scheduler=self.scheduler, progress=False)[0]
+                                      scheduler=self.scheduler, progress=False,
+                                      lab_mean=lab_mean)[0]
         elif compliance is not None:
             fitted_c = {"mm_per_kN": compliance, "se_mm_per_kN": None, "dof": math.inf}
         aims = ({k: self.target[k] for k in self.jump_keys} if jump_only else self.target)
@@ -227,7 +249,7 @@ class Lab:
             self.build_ahead(*([(stage, batch + 1)] if cal.precision_percent else []),
                              *([("holdout", 0)] if stage == "verify" else []))
             step = self.run(kind, x, plan=self.plan(stage, batch), record=False,
-                            compliance=compliance)
+                            compliance=compliance, lab_mean=True)
             if not cal.precision_percent or self.stops(step, stage):
                 break
             batch += 1
@@ -292,7 +314,7 @@ class Lab:
         its degrees of freedom: the ensemble's own (n - 1), the target's, and for a crosshead
         displacement read with a fitted compliance, that C's (its se times the mean load: the
         held-out packings are read with the verified ensemble's C)."""
-        parts = [(result.get(se_key(r)) or 0.0, packings_dof(len(result.get("seeds") or []))),
+        parts = [(result.get(se_key(r)) or 0.0, packings_dof(measured_count(result, r))),
                  (self.target_se[r], self.target_dof[r])]
         if self.compliance_se is not None and r == self.load_keys[1]:
             parts.append((self.compliance_se * (result.get(self.load_keys[0]) or 0.0),
@@ -311,8 +333,9 @@ class Lab:
         return verdict.judge(result[r] - self.target[r], self.se_parts(result, r))
 
     def matches(self, step: Step) -> bool:
-        """The stop rule (verdict.match_bound): every response within its `bounds`."""
-        if step.result.get("status") != "ok":
+        """The stop rule (verdict.match_bound): every response within its `bounds` (a step
+        without a value for one is no match)."""
+        if not step.measured:
             return False
         return all(abs(step.result[r] - self.target[r]) <= b["bound"]
                    for r, b in self.bounds(step).items())
@@ -351,8 +374,8 @@ class Lab:
         free = self.study.free()
         out = {}
         for r in self.responses:
-            if held.result.get("status") != "ok" or held.result.get(r) is None or len(
-                    held.result.get("seeds") or []) < 2:
+            if (held.result.get("status") != "ok" or held.result.get(r) is None
+                    or measured_count(held.result, r) < 2):
                 out[r] = None          # no scatter measured: no verdict
                 continue
             own = self.se_parts(held.result, r)
@@ -410,7 +433,10 @@ class Lab:
         verified, held_seeds = best.result.get("seeds") or [], held.result.get("seeds") or []
         fraction = best.result.get("valid_fraction")
         return {"packings": {"sweep": self.study.specimen.ensemble, "verified": len(verified),
-                             "holdout": len(held_seeds)},
+                             "holdout": len(held_seeds),
+                             # the valid tests the splitting test's mean load stands on
+                             "verified_counted": measured_count(best.result, self.load_keys[0]),
+                             "holdout_counted": measured_count(held.result, self.load_keys[0])},
                 "half_width_percent": {
                     "verified": half_width_percent(best.result, self.load_keys[0]),
                     "holdout": half_width_percent(held.result, self.load_keys[0])},

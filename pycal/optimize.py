@@ -63,7 +63,10 @@ class Estimate:
 
 def misfit(predicted: dict, target: dict, objective: str) -> float:
     """Eq. 7: sqrt(1/n sum(residual^2)) over the n targets (n = 2: the paper's 1/2),
-    residuals relative to the target by default."""
+    residuals relative to the target by default; infinite when a mean is missing (a lab's
+    mean of too few valid tests)."""
+    if any(predicted[r] is None for r in target):
+        return math.inf
     res = [predicted[r] - target[r] for r in target]
     if objective == "relative":
         res = [e / target[r] for e, r in zip(res, target, strict=True)]

@@ -34,7 +34,7 @@ import numpy as np
 
 from . import verdict
 from .ensemble import run_ensembles
-from .lab import BATCH_PACKINGS, half_width_percent
+from .lab import BATCH_PACKINGS, half_width_percent, measured_count
 from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
 from .study import Study
@@ -104,8 +104,7 @@ def quantity_row(centre: dict, plus: list[dict], minus: list[dict], q: str, step
     # one step), and named
     pinned = summary["pinned"]
     row["unpinned"] = [p for p in free if not pinned.get(p)]
-    own = [(se, packings_dof(len([m for m in centre.get("members") or []
-                                  if m.get("status") == "ok"]) or 1))]
+    own = [(se, packings_dof(measured_count(centre, q)))]
     parameters = parameter_parts({p: g for p, g in slopes.items() if pinned.get(p)}, parts_of)
     unpinned = [(abs(slopes[p] * steps[p]), math.inf) for p in row["unpinned"]]
     # the slopes' own noise: var(g^T C g) from g's error, sum_p se(g_p)^2 C_pp
@@ -137,9 +136,13 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
                for x in points]
     counts = [None if k == 0 else min(SLOPE_PACKINGS, test.specimen.ensemble)
               for _, test, _ in study.predictions for k in range(len(points))]
+    # the prediction's mean is a lab's (its valid tests); the slopes' runs keep every member,
+    # the same packings above and below (common random numbers)
     results = run_ensembles(studies, store, workers=workers, scheduler=scheduler,
                             progress=progress, label="predictions",
-                            offset=PREDICTION_SEED_OFFSET, count=counts)
+                            offset=PREDICTION_SEED_OFFSET, count=counts,
+                            lab_mean=[k == 0 for _ in study.predictions
+                                      for k in range(len(points))])
     _measure_to_precision(study, store, studies, results, len(points), workers=workers,
                           scheduler=scheduler, progress=progress)
     out = {}
@@ -188,7 +191,8 @@ def _measure_to_precision(study: Study, store, studies: list, results: list, poi
             [studies[i * points] for i in grow], store, label="predictions",
             offset=PREDICTION_SEED_OFFSET,
             count=[min(len(results[i * points]["seeds"]) + BATCH_PACKINGS,
-                       study.calibration.max_packings) for i in grow], **kwargs)
+                       study.calibration.max_packings) for i in grow],
+            lab_mean=True, **kwargs)
         for i, r in zip(grow, more, strict=True):
             r["runs"] += results[i * points]["runs"]
             results[i * points] = r

@@ -9,7 +9,7 @@ import numpy as np
 
 from .brazilian import DISPLACEMENT_LABEL, load_displacement, reading
 from .calibrate import runs_text
-from .ensemble import valid_count
+from .ensemble import mean_label, valid_count
 from .fit import fit_markdown, plot_fit
 from .optimize import misfit
 from .specimen import load_packing
@@ -382,8 +382,9 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     v = main_result
     lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
               f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
-              f"| verified ({n}-packing mean +- se) | {v['peak_load_kN']:.4g} +- "
-              f"{_fmt(v['peak_load_se_kN'])} | {v['peak_displacement_mm']:.4g} +- "
+              f"| verified ({mean_label(n, summary['packings']['verified_counted'])} +- se) | "
+              f"{_fmt(v['peak_load_kN'])} +- "
+              f"{_fmt(v['peak_load_se_kN'])} | {_fmt(v['peak_displacement_mm'])} +- "
               f"{_fmt(v['peak_displacement_se_mm'])} |",
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]

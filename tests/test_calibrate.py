@@ -315,17 +315,30 @@ def _quick_on_two() -> dict:
     return raw
 
 
-def _predicting_quick(tmp_path, target_MPa: float, folder: str):
+def _predicting_quick(tmp_path, target_MPa: float, folder: str, packings: int = 3):
     """decks/quick on 2 packings with a direct tension prediction of the small rectangle (3
     packings) at 40 transit times, not the deck's 160: what is claimed is the prediction's
     arithmetic, and its 11 runs took 18.9 s of run wall at 160 (about 15,300 steps a run)."""
     raw = _quick_on_two()
     tension = yaml.safe_load((SMALL.parent.parent / "small-tension" / "study.yaml").read_text())
     raw["predict"] = {"tension": {
-        "scene": "tension", "specimen": {**tension["specimen"], "ensemble": 3},
+        "scene": "tension", "specimen": {**tension["specimen"], "ensemble": packings},
         "loading": {**tension["loading"], "transit_times": 40.0},
         "target": {"tensile_strength_MPa": target_MPa, "source": "a made-up value"}}}
     return write_study(tmp_path, raw, folder)
+
+
+# the tension prediction's packings in the covariance test: 1 of its first 3 breaks near a grip
+# (an invalid test), and a lab's mean needs 3 valid ones
+PREDICTED_PACKINGS = 4
+
+
+def _lab_strengths(members: list[dict]) -> list[float]:
+    """The direct tension strengths a lab's mean takes, read from the members' result files:
+    the valid tests', none when fewer than 3 of them are valid (EN 12390-6's 3 specimens)."""
+    results = [json.loads((Path(m["run_dir"]) / "result.json").read_text()) for m in members]
+    values = [r["tensile_strength_MPa"] for r in results if r["valid"]]
+    return values if len(values) >= 3 else []
 
 
 @pytest.mark.slow
@@ -342,24 +355,27 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     alone = json.loads(pycal("calibrate", write_study(tmp_path, _quick_on_two(), "alone"),
                              "--json", "--workers", "2", check=False
                              ).stdout.strip().splitlines()[-1])
-    first = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 12.0, "a"), "--json",
+    first = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 12.0, "a",
+                                                            PREDICTED_PACKINGS), "--json",
                              "--workers", "2", check=False).stdout.strip().splitlines()[-1])
-    second = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 99.0, "b"), "--json",
-                              "--workers", "2").stdout.strip().splitlines()[-1])
+    second = json.loads(pycal("calibrate", _predicting_quick(tmp_path, 99.0, "b",
+                                                             PREDICTED_PACKINGS),
+                              "--json", "--workers", "2").stdout.strip().splitlines()[-1])
     assert first["estimate"] == alone["estimate"]
     assert second["estimate"] == first["estimate"] and second["runs"] == 0
     assert second["verified"]["members"] == first["verified"]["members"]
     pred = first["predictions"]["tension"]
     row = pred["quantities"]["tensile_strength_MPa"]
-    assert pred["seeds"] == [1001, 1002, 1003]
-    strengths = [json.loads((Path(m["run_dir"]) / "result.json").read_text())[
-        "tensile_strength_MPa"] for m in pred["members"]]
+    assert pred["seeds"] == list(range(1001, 1001 + PREDICTED_PACKINGS))
+    # a lab's mean: the valid tests' (the crack within the middle half between the grips)
+    strengths = _lab_strengths(pred["members"])
+    assert len(strengths) >= 3
     assert row["mean"] == np.mean(strengths)
-    se = np.std(strengths, ddof=1) / math.sqrt(3)
+    se = np.std(strengths, ddof=1) / math.sqrt(len(strengths))
     assert row["se"] == pytest.approx(se, rel=1e-12)
     # the slopes: the prediction at the estimate +- a step of each free parameter, on its
     # first two packings (seeds 1001 and 1002, the same above and below)
-    study = load_study(_predicting_quick(tmp_path, 12.0, "c"))
+    study = load_study(_predicting_quick(tmp_path, 12.0, "c", PREDICTED_PACKINGS))
     test = study.predictions[0][1]
     free = list(first["slope_steps"])
     g, noise = {}, {}
@@ -380,7 +396,7 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
     assert row["parameter_se"] == pytest.approx(math.sqrt(var), rel=1e-9)
     # the parts, each (variance, dof): the packings' (2 dof), the estimate's per fitted
     # response, an unpinned parameter's change over a step (known), the slopes' noise (1 dof)
-    parts = [(se**2, 2)]
+    parts = [(se**2, len(strengths) - 1)]
     parts += [((sum(gp[i] * c["gain"][p] for i, p in enumerate(pinned)) * c["se"]) ** 2,
                c["dof"]) for c in first["covariance_parts"]]
     parts += [((g[p] * first["slope_steps"][p]) ** 2, math.inf) for p in free
@@ -405,9 +421,11 @@ def test_a_prediction_never_moves_the_estimate_and_carries_its_covariance(tmp_pa
 def test_a_prediction_runs_packings_until_its_mean_is_known_to_the_precision(tmp_path):
     """With calibration.precision_percent, a prediction's ensemble at the estimate grows by 4
     packings at a time (3, 7, 11, 15; max_packings 16) until its quantity's 95 % half-width,
-    1.96 se / mean, recomputed here from the members' result files, is within the precision:
-    the small rectangle's direct tension at 12 % (measured: 15.6 % on 3 packings, 13.6 on 7,
-    10.5 on 11, so it stops at 11, short of the cap)."""
+    1.96 se / mean of its valid tests (a lab's mean), recomputed here from the members' result
+    files, is within the precision: the small rectangle's direct tension at 12 % (measured: 2
+    valid of 3 packings, no mean; 19.9 % on the 4 valid of 7, 15.2 on 6 of 11, 13.0 on 7 of
+    15, 11.5 on 8 of 16, so it runs to the cap; every mean of all members, as before the lab's
+    mean, stopped at 11)."""
     from pycal.predict import run_predictions
 
     path = _predicting_quick(tmp_path, 12.0, "precise")
@@ -416,19 +434,20 @@ def test_a_prediction_runs_packings_until_its_mean_is_known_to_the_precision(tmp
     summary = {"estimate": study.initial.as_dict(), "slope_steps": {}, "pinned": {},
                "covariance": None}
     pred = run_predictions(study, Store(tmp_path / "runs"), summary, workers=2)["tension"]
-    strengths = [json.loads((Path(m["run_dir"]) / "result.json").read_text())[
-        "tensile_strength_MPa"] for m in pred["members"]]
+    members = pred["members"]
 
-    def half(values) -> float:
-        return 100 * 1.959964 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(
-            values)
+    def half(k: int) -> float:
+        """The lab mean's 95 % half-width on the first k packings (none: infinite)."""
+        values = _lab_strengths(members[:k])
+        return (100 * 1.959964 * np.std(values, ddof=1) / math.sqrt(len(values))
+                / np.mean(values) if len(values) >= 2 else math.inf)
 
-    n = len(strengths)
-    assert n in (3, 7, 11, 15) and pred["seeds"] == list(range(1001, 1001 + n))
-    assert half(strengths) <= 12
-    assert all(half(strengths[:k]) > 12 for k in (3, 7, 11) if k < n)
+    n = len(members)
+    assert n in (3, 7, 11, 15, 16) and pred["seeds"] == list(range(1001, 1001 + n))
+    assert half(n) <= 12 or n == 16
+    assert all(half(k) > 12 for k in (3, 7, 11, 15) if k < n)
     assert pred["quantities"]["tensile_strength_MPa"]["mean"] == pytest.approx(
-        np.mean(strengths), rel=1e-12)
+        np.mean(_lab_strengths(members)), rel=1e-12)
 
 
 @pytest.mark.slow

@@ -103,3 +103,31 @@ def test_an_ensemble_is_quasi_static_when_more_than_half_its_packings_are(steady
     assert out["quasi_static"] is quasi_static
     assert out["quasi_static_fraction"] == sum(steady) / len(steady)
     assert out["valid_fraction"] == sum(steady) / len(steady)   # no member is averaged away
+
+
+@pytest.mark.parametrize(("valid", "counted"), [
+    # 3 valid of 4: the mean of those 3; 2 of 4 (or of 8): no mean; 3 of 8: the 3
+    ([True, True, False, True], [0, 1, 3]), ([True, False, False, True], None),
+    ([False, True, False, False] * 2, None),
+    ([True, False, True, False, False, True, False, False], [0, 2, 5]),
+    # fewer than 3 packings are no lab's mean: every member, valid or not
+    ([False, True], [0, 1]), ([False], [0])])
+def test_a_lab_s_mean_is_the_mean_of_three_valid_tests_or_more(valid, counted):
+    """Constructed members whose loads are 10, 11, ... kN: with lab_mean the ensemble's mean,
+    se and count are those of its valid members (recomputed here), None below 3 valid tests;
+    the valid fraction still counts every member."""
+    from pycal.ensemble import aggregate
+
+    members = [{"status": "ok", "peak_load_kN": 10.0 + k, "peak_displacement_mm": 0.5 + k / 10,
+                "quasi_static": True, "valid": v} for k, v in enumerate(valid)]
+    out = aggregate(members, list(range(1, len(members) + 1)), 1.0, lab_mean=True)
+    assert out["valid_fraction"] == sum(valid) / len(valid)
+    if counted is None:
+        assert out["peak_load_kN"] is None and out["counts"]["peak_load_kN"] == 0
+        return
+    loads = [10.0 + k for k in counted]
+    assert out["peak_load_kN"] == pytest.approx(np.mean(loads))
+    assert out["counts"]["peak_load_kN"] == len(loads)
+    if len(loads) > 1:
+        assert out["peak_load_se_kN"] == pytest.approx(np.std(loads, ddof=1) / np.sqrt(len(loads)))
+    assert [m["counted"] for m in out["members"]] == [k in counted for k in range(len(valid))]

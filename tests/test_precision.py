@@ -19,11 +19,13 @@ from pycal.specimen import packing_path
 from pycal.study import load_study
 from pycal.sweep import DESIGN_OFFSETS, design
 
-from .conftest import SMALL
+from .conftest import ROOT, SMALL
+
+QUICK = ROOT / "decks" / "quick" / "study.yaml"
 
 
-def _calibration(store, load_kN=7, **cal):
-    study = load_study(SMALL, [f"calibration.{k}={v}" for k, v in cal.items()]
+def _calibration(store, load_kN=7, deck=SMALL, **cal):
+    study = load_study(deck, [f"calibration.{k}={v}" for k, v in cal.items()]
                        + [f"target.peak_load_kN={load_kN}", "target.peak_displacement_mm=0.15",
                           "steps.sigma_c=3", "specimen.ensemble=4"])
     return Calibration(study, store, workers=2, progress=False)
@@ -57,9 +59,9 @@ def test_sequential_verification_stops_at_the_first_batch_within_the_precision(s
     whose own mean is that precise, recomputed here from the members' peaks."""
     cal = _calibration(store, precision_percent=30, max_packings=16)
     step = cal.lab.measure("estimate", cal.study.initial.as_dict())
-    peaks = [m["peak_load_kN"] for m in step.result["members"]]
-    _assert_stopped_at_the_first_precise_batch(peaks, 30, 16)
-    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(_half(peaks))
+    _assert_stopped_at_the_first_precise_batch(step.result["members"], 30, 16)
+    assert half_width_percent(step.result, "peak_load_kN") == pytest.approx(
+        _half(_lab_values(step.result["members"])))
 
 
 def _batch(load_kN: float, disp_mm: float, half_percent: float, packings: int = 12) -> Step:
@@ -121,16 +123,26 @@ def test_a_sequential_verification_has_its_next_batch_and_the_hold_out_s_first_b
 
 
 def test_sequential_verification_stops_at_the_first_batch_that_clearly_misses(store):
-    """Asked for 5 %, the small disc's initial point (the runs of the test above) against a
-    target twice its load: its first 4 packings already place 14 kN past Student's t of 3
-    degrees of freedom (3.18 se, recomputed here from the members' peaks), so it stops there
-    instead of running on to max_packings (8 here: the hold-out then takes seeds 9-16)."""
-    cal = _calibration(store, load_kN=14, precision_percent=5, max_packings=8)
+    """Asked for 5 %, decks/quick's initial point against a target twice its load: it stops at
+    the first batch whose lab mean (its valid tests) places 14 kN past Student's t of its
+    degrees of freedom, recomputed here from the members' peaks, instead of running on to
+    max_packings (12 here: the hold-out then takes seeds 13-24). (The small disc's initial
+    point, which this test took before the lab's mean, has 4 valid tests of 12: no mean.)"""
+    from scipy import stats
+
+    cal = _calibration(store, load_kN=14, deck=QUICK, precision_percent=5, max_packings=12)
     step = cal.lab.measure("estimate", cal.study.initial.as_dict())
-    peaks = [m["peak_load_kN"] for m in step.result["members"]]
-    assert len(peaks) == BATCH_PACKINGS
-    se = np.std(peaks, ddof=1) / math.sqrt(len(peaks))
-    assert abs(np.mean(peaks) - 14) > 3.182 * se
+    members = step.result["members"]
+
+    def misses(k: int) -> bool:
+        peaks = _lab_values(members[:k])
+        if len(peaks) < 2:
+            return False
+        se = np.std(peaks, ddof=1) / math.sqrt(len(peaks))
+        return abs(np.mean(peaks) - 14) > stats.t.ppf(0.975, len(peaks) - 1) * se
+
+    assert misses(len(members)) and len(members) < 12
+    assert not any(misses(k) for k in range(BATCH_PACKINGS, len(members), BATCH_PACKINGS))
     # the held-out check never stops on a miss: it is measured to its precision
     held = cal.lab.measure("holdout", cal.study.initial.as_dict(), stage="holdout")
     assert len(held.result["members"]) > BATCH_PACKINGS
@@ -164,16 +176,30 @@ def test_an_estimate_clearly_misses_past_the_tolerance_and_student_s_t(
         assert lab.clearly_misses(step) is misses
 
 
+def _lab_values(members: list[dict], key: str = "peak_load_kN") -> list[float]:
+    """A lab's values: those of the valid tests (ensemble.aggregate's lab mean), none when
+    fewer than 3 are valid (all of an ensemble of fewer than 3: EN 12390-6's three specimens)."""
+    values = [m[key] for m in members if m["status"] == "ok" and m.get("valid") is not False]
+    return values if len(values) >= min(len(members), 3) else []
+
+
 def _half(values) -> float:
-    """The 95 % half-width of the mean, % of it, recomputed from the members."""
+    """The 95 % half-width of the mean, % of it, recomputed from the members (none measured:
+    infinite)."""
+    if len(values) < 2:
+        return math.inf
     return 100 * Z95 * np.std(values, ddof=1) / math.sqrt(len(values)) / np.mean(values)
 
 
-def _assert_stopped_at_the_first_precise_batch(values, precision: float, cap: int) -> None:
-    n = len(values)
+def _assert_stopped_at_the_first_precise_batch(members, precision: float, cap: int,
+                                               key: str = "peak_load_kN") -> None:
+    """The stage stopped at the first batch whose lab mean (its valid tests') is within the
+    precision, or at the cap."""
+    n = len(members)
     assert n % BATCH_PACKINGS == 0 and n <= cap
-    assert _half(values) <= precision or n == cap
-    assert all(_half(values[:k]) > precision for k in range(BATCH_PACKINGS, n, BATCH_PACKINGS))
+    assert _half(_lab_values(members, key)) <= precision or n == cap
+    assert all(_half(_lab_values(members[:k], key)) > precision
+               for k in range(BATCH_PACKINGS, n, BATCH_PACKINGS))
 
 
 def test_the_cheap_design_takes_x0_and_one_step_each_side():
@@ -285,8 +311,8 @@ def test_without_a_splitting_test_the_precision_is_the_compression_tests_own(tmp
     path.write_text(yaml.safe_dump(raw))
     cal = Calibration(load_study(path), store, workers=2, progress=False)
     step = cal.lab.measure("estimate", cal.study.initial.as_dict())
-    loads = [m["peak_load_kN"] for m in step.result["members"]]
-    _assert_stopped_at_the_first_precise_batch(loads, PRESS_PRECISION, 12)
+    loads = _lab_values(step.result["members"])
+    _assert_stopped_at_the_first_precise_batch(step.result["members"], PRESS_PRECISION, 12)
     assert half_width_percent(step.result, "press.peak_load_kN") == pytest.approx(_half(loads))
 
 
