@@ -437,3 +437,16 @@ def _secant_model(jac: np.ndarray, through: Step, free: list[str]) -> LinearMode
          for i, r in enumerate(through.responses)},
         {r: {p: float(jac[i, k]) for k, p in enumerate(free)}
          for i, r in enumerate(through.responses)})
+
+
+def calibration_key(study) -> str:
+    """The calibration folder's key: everything a calibration reads (not its predictions)."""
+    from .run import run_state
+    from .store import state_hash
+
+    return state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
+                       "steps": study.steps, "fixed": study.fixed,
+                       "constraints": [c.text for c in study.constraints],
+                       "target": str(study.target), "calibration": str(study.calibration),
+                       **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
+                          if study.tests else {})})

@@ -303,9 +303,81 @@ def _estimate_folder(fit, study) -> Path:
     return Store().root / "estimates" / f"{study.name}-{state_hash(fit.as_json())[:10]}"
 
 
+def cmd_init(args) -> int:
+    """Write a commented study for the user's tests (starter.py)."""
+    from .starter import write_study
+
+    path = write_study(Path(args.study), args.name, args.compression, args.force)
+    print(f"wrote {path}: replace the values marked 'your lab', then `pycal check {path}`")
+    return 0
+
+
+def cmd_export(args) -> int:
+    """The calibrated material as plain LAMMPS input (export.py)."""
+    from .export import export
+
+    paths = export(Path(args.calibration), Path(args.output), args.force)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def cmd_specimen(args) -> int:
+    """A bonded packing of the user's outline at the calibration's rules (export.py)."""
+    from .export import write_specimen
+
+    outline = ({"disc": args.disc} if args.disc else {"rectangle": tuple(args.rectangle)})
+    if args.notch:
+        if not args.rectangle:
+            raise StudyError("--notch", "notch", "a notch needs --rectangle (a beam)")
+        outline["notch"] = tuple(args.notch)
+    outline["thickness"] = args.thickness_mm
+    paths = write_specimen(Path(args.calibration), Path(args.output), outline, args.seed,
+                           args.force)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def cmd_check(args) -> int:
+    """Validate everything `calibrate` needs (exit 2 on the first fault), then print the runs
+    it plans and the time they should take on this machine (plan.py)."""
+    import os
+
+    from . import joint, plan
+    from .calibrate import Calibration
+    from .store import Store
+
+    study = load_study(args.study, args.overrides)
+    store = Store()
+    Calibration(study, store, progress=False).lab.close()     # its pre-run checks
+    targets = joint.targets(study)[0]
+    free = study.free()
+    print(f"{study.name} ({args.study}): valid; {len(free)} free parameters "
+          f"({', '.join(free)}) against {len(targets)} targets ({', '.join(targets)})")
+    stages = plan.stages(study)
+    print("planned LAMMPS runs, fewest-most (the most: no stop comes early):")
+    for s in stages:
+        few, most = s.runs
+        print(f"  {s.name:<13} {few:>4}-{most:<5} {s.what}")
+    few = sum(s.runs[0] for s in stages)
+    most = sum(s.runs[1] for s in stages)
+    print(f"  {'total':<13} {few:>4}-{most}")
+    if args.no_time:
+        return 0
+    workers = args.workers or os.cpu_count() or 1
+    first = plan.time_first_runs(study, store)
+    print("one run at X0 on its first packing, on this machine: " + ", ".join(
+        f"{name or study.name} {wall:.1f} s" for name, (wall, _) in first.items())
+        + " (stored: calibrate reads the fitted tests' back)")
+    lo, hi = plan.expected_seconds(stages, first, workers)
+    span = (f"{lo:.0f}-{hi:.0f} s" if hi < 120 else f"{lo / 60:.1f}-{hi / 60:.1f} minutes")
+    print(f"expected: {span} of runs on {workers} workers, at X0's wall a run (runs near the "
+          "target take other step counts: a guide, not a promise)")
+    return 0
+
+
 def cmd_calibrate(args) -> int:
     study = load_study(args.study, args.overrides)
-    from .calibrate import Calibration, CalibrationStopped, runs_text
+    from .calibrate import Calibration, CalibrationStopped, calibration_key, runs_text
     from .ensemble import mean_label
     from .report import compliance_text, write_report, write_stopped
     from .store import Store, state_hash
@@ -330,10 +402,13 @@ def cmd_calibrate(args) -> int:
     report = write_report(cal, summary, folder)
     summary["report"] = str(report)
     summary["calibration_key"] = calibration_key(study)   # what `pycal predict` matches
+    # what `pycal export` reloads, and checks against that key
+    summary["study"], summary["overrides"] = str(Path(study.path).resolve()), args.overrides
     if study.predictions:
         # after the held-out check, at the estimate: never fitted (predict.py)
         summary["predictions"] = _predict_into(study, store, summary, folder, args)
-    _add_to_summary_json(folder, {k: summary[k] for k in ("calibration_key", "predictions")
+    _add_to_summary_json(folder, {k: summary[k] for k in ("calibration_key", "predictions",
+                                                          "study", "overrides")
                                   if k in summary})
     if args.json:
         _print_json(summary)
@@ -452,18 +527,6 @@ def _valid_fractions(members: list[dict]) -> str:
     return _per_test(members, text)
 
 
-def calibration_key(study) -> str:
-    """The calibration folder's key: everything a calibration reads (not its predictions)."""
-    from .run import run_state
-    from .store import state_hash
-    return state_hash({"run": run_state(study), "ensemble": study.specimen.ensemble,
-                       "steps": study.steps, "fixed": study.fixed,
-                       "constraints": [c.text for c in study.constraints],
-                       "target": str(study.target), "calibration": str(study.calibration),
-                       **({"tests": [(n, run_state(t), str(t.target)) for n, t in study.tests]}
-                          if study.tests else {})})
-
-
 def _add_to_summary_json(folder: Path, keys: dict) -> None:
     path = folder / "summary.json"
     path.write_text(json.dumps({**json.loads(path.read_text()), **keys}, indent=2,
@@ -497,17 +560,13 @@ def cmd_predict(args) -> int:
     """`pycal predict CALIBRATION_DIR STUDY`: the study's predictions at a finished
     calibration's estimate, without calibrating again."""
     study = load_study(args.study)
+    from .calibrate import calibration_key
+    from .export import calibration_summary
     from .store import Store
 
     folder = Path(args.calibration)
     path = folder / "summary.json"
-    if not path.is_file():
-        raise StudyError(str(folder), "summary.json", "not a finished calibration's folder "
-                         "(pycal calibrate writes it under runs/calibrations/)")
-    try:
-        summary = json.loads(path.read_text())
-    except json.JSONDecodeError:
-        raise StudyError(str(path), "summary.json", "is not JSON") from None
+    summary = calibration_summary(folder)
     if summary.get("calibration_key") != calibration_key(study):
         raise StudyError(str(folder), "calibration_key", f"this calibration is not of "
                          f"{args.study} (another study, target, steps or calibration section; "
@@ -557,6 +616,17 @@ def _count_arg(minimum: int):
             raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
         return value
     return parse
+
+
+def _positive_arg(text: str) -> float:
+    """An argparse type: a finite number above 0, in mm (exit 2 otherwise)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number above 0, got {text!r}")
+    return value
 
 
 def _add_scheduler(p) -> None:
@@ -611,6 +681,45 @@ def build_parser() -> argparse.ArgumentParser:
                            help="iterations after the first estimate (default: study's)")
             p.add_argument("--json", action="store_true")
         p.set_defaults(func=func)
+    p = sub.add_parser("init", help="write a commented study for your tests, to fill in")
+    p.add_argument("study", help="the study file to write (e.g. mylab/study.yaml)")
+    p.add_argument("--compression", action="store_true",
+                   help="a splitting and a compression test of one mix (default: splitting)")
+    p.add_argument("--name", help="the study's name (default: the folder's or the file's)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    p.set_defaults(func=cmd_init)
+    p = sub.add_parser("export", help="write a calibration's material as LAMMPS input to "
+                                      "include in your own deck")
+    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
+    p.add_argument("-o", "--output", required=True, help="folder to write material.lmp into")
+    p.add_argument("--force", action="store_true",
+                   help="export a calibration that did not converge (the files say so)")
+    p.set_defaults(func=cmd_export)
+    p = sub.add_parser("specimen", help="build a bonded packing of your outline at a "
+                                        "calibration's radii, porosity and bonds")
+    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
+    p.add_argument("-o", "--output", required=True, help="folder to write the files into")
+    shape = p.add_mutually_exclusive_group(required=True)
+    shape.add_argument("--disc", type=_positive_arg, metavar="D_MM", help="a disc of diameter D")
+    shape.add_argument("--rectangle", type=_positive_arg, nargs=2, metavar=("W_MM", "H_MM"),
+                       help="a rectangle W wide and H high")
+    p.add_argument("--notch", type=_positive_arg, nargs=2, metavar=("DEPTH_MM", "WIDTH_MM"),
+                   help="a notch sawn into the rectangle's bottom edge at mid-span")
+    p.add_argument("--thickness-mm", type=_positive_arg, default=None,
+                   help="the specimen's thickness (default: the calibration's)")
+    p.add_argument("--seed", type=_count_arg(1), default=1, help="the packing's seed")
+    p.add_argument("--force", action="store_true",
+                   help="use a calibration that did not converge (the files say so)")
+    p.set_defaults(func=cmd_specimen)
+    p = sub.add_parser("check", help="validate a study as calibrate will, and print the runs "
+                                     "it plans and the time they should take here")
+    p.add_argument("study", help="the study file (YAML)")
+    _add_set(p)
+    p.add_argument("--workers", type=_count_arg(1), default=None,
+                   help="the workers the time is shared over (default: one per core)")
+    p.add_argument("--no-time", action="store_true",
+                   help="plan only: run nothing (the time needs one run of each test)")
+    p.set_defaults(func=cmd_check)
     p = sub.add_parser("bench", help="wall time against peak error for the numerical knobs")
     p.add_argument("study")
     _add_set(p)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from . import verdict
-from .ensemble import run_ensembles
+from .ensemble import mean_label, run_ensembles
 from .lab import BATCH_PACKINGS, half_width_percent, measured_count
 from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
@@ -155,7 +155,7 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
             "scene": test.scene, "source": source, "seeds": centre.get("seeds"),
             "status": centre["status"], "valid_fraction": centre.get("valid_fraction"),
             "runs": sum(r["runs"] for r in mine),
-            "members": [{k: m.get(k) for k in ("seed", "status", "valid", "run_dir")}
+            "members": [{k: m.get(k) for k in ("seed", "status", "valid", "counted", "run_dir")}
                         for m in centre.get("members") or []],
             "quantities": {q: quantity_row(centre, plus, minus, q, steps, summary, v,
                                            errors.get(q, 0.0), dofs.get(q, math.inf),
@@ -207,13 +207,14 @@ def prediction_lines(predictions: dict) -> list[str]:
                 lines.append(f"predicted {name}.{q}: no value ({r.get('note', p['status'])})")
                 continue
             n = len(p["seeds"] or [])
+            counted = sum(m.get("counted", True) for m in p["members"])
             parts = ", ".join(f"{k} +- {v:.3g}" for k, v in r["parts_se"].items())
             part = (f"; 95 % interval of the mean [{r['interval'][0]:.4g}, "
                     f"{r['interval'][1]:.4g}] ({parts})" if r["interval"] else f"; {r['note']}")
             word = {"consistent": ", consistent", "not consistent": ", NOT consistent",
                     "not known": ", not known"}[r["verdict"]]
             lines.append(
-                f"predicted {name}.{q} ({p['scene']}, {n} packings, valid "
+                f"predicted {name}.{q} ({p['scene']}, {mean_label(n, counted)}, valid "
                 f"{p['valid_fraction']:.2f}): {r['mean']:.4g} +- {r['se']:.3g}{part}; target "
                 f"{r['target']:.4g} ({p['source']}): error {r['error_percent']:+.1f} %{word}")
     return lines

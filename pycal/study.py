@@ -9,6 +9,7 @@ anything is written.
 from __future__ import annotations
 
 import csv
+import difflib
 import math
 import re
 from dataclasses import dataclass, field, fields, replace
@@ -40,6 +41,15 @@ class StudyError(ValueError):
     def __init__(self, file: str | Path, key: str, message: str):
         self.file, self.key, self.message = str(file), key, message
         super().__init__(f"{file}: {key}: {message}")
+
+
+def unknown(what: str, key: str, known) -> str:
+    """The refusal of an unknown `key`: its nearest known key, when one is close, then the
+    known ones ("unknown key; did you mean 'ensemble'? known: ...")."""
+    known = [str(k) for k in known]
+    near = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+    return f"unknown {what}; " + (f"did you mean {near[0]!r}? " if near else "") + (
+        f"known: {', '.join(known)}")
 
 
 # ---- typed, frozen study -------------------------------------------------------------------
@@ -394,7 +404,7 @@ def _section(file, name, raw):
     values = {}
     for key, value in raw.items():
         if key not in rules:
-            raise StudyError(file, f"{name}.{key}", f"unknown key; known: {', '.join(rules)}")
+            raise StudyError(file, f"{name}.{key}", unknown("key", key, rules))
         if key == "strip":
             values[key] = _strip(file, value)
         else:
@@ -473,8 +483,7 @@ def _strip(file, raw) -> Strip | None:
     known = [f.name for f in fields(Strip)]
     for key in raw:
         if key not in known:
-            raise StudyError(file, f"loading.strip.{key}", f"unknown key; known: "
-                                                           f"{', '.join(known)}")
+            raise StudyError(file, f"loading.strip.{key}", unknown("key", key, known))
     for key in known:
         if key not in raw:
             raise StudyError(file, f"loading.strip.{key}", "missing required key")
@@ -486,8 +495,7 @@ def _parameters(file, section, raw, *, required, rules=None):
     raw = _mapping(file, section, raw)
     for key in raw:
         if key not in PARAMETERS:
-            raise StudyError(file, f"{section}.{key}",
-                             f"unknown microparameter; known: {', '.join(PARAMETERS)}")
+            raise StudyError(file, f"{section}.{key}", unknown("microparameter", key, PARAMETERS))
     if required:
         for p in PARAMETERS:
             if p not in raw and p not in PARAMETER_DEFAULTS:
@@ -674,8 +682,8 @@ def _target(file, raw, folder: Path, scene: str = "brazilian", where: str = "tar
     known = target_keys(scene)
     for key in raw:
         if key not in known:
-            raise StudyError(file, f"{where}.{key}", f"unknown key for a {scene} test; known: "
-                                                     f"{', '.join(known)}")
+            raise StudyError(file, f"{where}.{key}", unknown(f"key for a {scene} test", key,
+                                                             known))
     for key in REQUIRED_TARGETS[scene]:
         if key not in raw:
             raise StudyError(file, f"{where}.{key}", "missing required key")
@@ -773,10 +781,14 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> dict:
             continue
         section, _, key = name.rpartition(".")
         if key not in _settable(section):
-            known = ", ".join(f"{section}.{k}" for k in _settable(section)) or (
-                "a microparameter (" + ", ".join(PARAMETERS) + ") or a dotted field such as "
+            if _settable(section):
+                raise StudyError(f"--set {item}", name, unknown(
+                    "name", name, [f"{section}.{k}" for k in _settable(section)]))
+            near = difflib.get_close_matches(name, PARAMETERS, n=1, cutoff=0.6)
+            raise StudyError(f"--set {item}", name, "unknown name; " + (
+                f"did you mean {near[0]!r}? " if near else "") + "known: a microparameter ("
+                + ", ".join(PARAMETERS) + ") or a dotted field such as "
                 "loading.platen_speed_m_s, target.peak_load_kN, calibration.tolerance_percent")
-            raise StudyError(f"--set {item}", name, f"unknown name; known: {known}")
         value = _override_value(name, text)
         node = raw
         for part in section.split("."):          # loading.strip is a mapping in a mapping
@@ -810,7 +822,7 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
         raise StudyError(path, "top level", "must be a mapping of sections")
     for key in raw:
         if key not in _TOP_KEYS:
-            raise StudyError(path, str(key), f"unknown key; known: {', '.join(sorted(_TOP_KEYS))}")
+            raise StudyError(path, str(key), unknown("key", key, sorted(_TOP_KEYS)))
     file_raw, raw = raw, _apply_overrides(raw, overrides or [])
     try:
         return _validate(path, raw, file_raw)
@@ -878,8 +890,8 @@ def _named_sections(path: Path, section: str, raw, what: str):
         test = _mapping(path, where, test)
         for key in test:
             if key not in _TEST_KEYS:
-                raise StudyError(path, f"{where}.{key}", f"unknown key; a {what} holds "
-                                 f"{', '.join(_TEST_KEYS)} (the rest is shared)")
+                raise StudyError(path, f"{where}.{key}", unknown("key", key, _TEST_KEYS)
+                                 + f" (a {what} holds these; the rest is shared)")
         yield name, where, dict(test)
 
 

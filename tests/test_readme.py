@@ -91,12 +91,17 @@ def test_the_readme_has_marked_examples():
 
 
 def _printed(steps, store: Path) -> list[list[str]]:
-    """What each command of a block prints, run from the checkout on `store`."""
+    """What each command of a block prints, run on `store` from a folder of its own that sees
+    the checkout's decks/ (what `pycal init` writes stays out of the checkout)."""
+    work = store.parent / f"{store.name}-work"
+    if not work.exists():
+        work.mkdir(parents=True)
+        (work / "decks").symlink_to(ROOT / "decks")
     out = []
     for command, _ in steps:
         argv = shlex.split(command)
         assert argv[0] == "pycal", command
-        proc = pycal(*argv[1:], store=store)
+        proc = pycal(*argv[1:], store=store, cwd=work)
         out.append((proc.stdout + proc.stderr).splitlines())
     return out
 

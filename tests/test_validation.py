@@ -383,3 +383,22 @@ def test_version_and_a_run_that_did_not_peak(store_root):
     proc = pycal("run", SMALL, "--set", "loading.max_displacement_mm=0.02")
     assert proc.returncode == 1
     assert "status no_peak" in proc.stdout and "the run ended no_peak" in proc.stderr
+
+
+@pytest.mark.parametrize(("mutate", "key", "near"), [
+    (_set(["initial", "sigam_c"], 30.0), "initial.sigam_c", "'sigma_c'"),
+    (_set(["specimen", "ensembel"], 4), "specimen.ensembel", "'ensemble'"),
+    (_set(["targt"], {}), "targt", "'target'"),
+    (_set(["specimen", "zzz"], 4), "specimen.zzz", None),
+])
+def test_a_misspelt_key_is_named_with_its_nearest(tmp_path, store_root, mutate, key, near):
+    """difflib's closest known key at 0.6 similarity: a typo of one or two letters is named,
+    a key like no other is not."""
+    line = _refused(store_root, ["run", _study(tmp_path, mutate)], key, "unknown")
+    assert (f"did you mean {near}?" in line) if near else ("did you mean" not in line)
+
+
+def test_a_misspelt_set_name_is_named_with_its_nearest(store_root):
+    line = _refused(store_root, ["run", SMALL, "--set", "target.peak_load=20"], "--set",
+                    "target.peak_load")
+    assert "did you mean 'target.peak_load_kN'?" in line

@@ -1,0 +1,93 @@
+"""The way out: `pycal export` and `pycal specimen` hand the calibrated material to a user's own
+deck. For each of pycal's scenes, the specimen of that scene's outline carries the same discs,
+bonds and bond coefficients as pycal's own render of the scene at the estimate, and the
+material's every command is a line of that deck."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from pycal.scene import scene_of
+from pycal.specimen import build_packing
+from pycal.study import load_study
+
+from .conftest import ROOT, pycal
+from .test_calibrate import _tiny_quick
+
+# each scene's small deck (the tiny calibration's radii, porosity, density and numerics) and
+# the `pycal specimen` outline that is its specimen's
+SCENES = {"brazilian": ("quick", ["--disc", "30"]),
+          "compression": ("small-compression", ["--rectangle", "20", "40"]),
+          "tension": ("small-tension", ["--rectangle", "20", "40"]),
+          "bending": ("small-bending", ["--rectangle", "80", "20"])}
+
+
+@pytest.fixture(scope="module")
+def calibration(tmp_path_factory) -> Path:
+    """A finished tiny calibration of decks/quick (about 15 small-disc runs)."""
+    tmp = tmp_path_factory.mktemp("export")
+    path = _tiny_quick(tmp, "tiny")
+    out = json.loads(pycal("calibrate", path, "--json", "--workers", "2", store=tmp / "runs",
+                           check=True).stdout.strip().splitlines()[-1])
+    assert out["converged"]
+    return Path(out["report"]).parent
+
+
+def _section(text: str, name: str) -> str:
+    """A data file's section (Atoms, Bonds): its rows up to the next blank-line-led title."""
+    return re.search(rf"^{name}\b.*?\n\n(.*?)(?:\n\n[A-Z]|\Z)", text, re.S | re.M).group(1)
+
+
+def _commands(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", list(SCENES))
+def test_a_specimen_of_a_scene_s_outline_is_pycal_s_own_render(scene, calibration, tmp_path):
+    deck, outline = SCENES[scene]
+    out = tmp_path / "mine"
+    pycal("specimen", calibration, "-o", out, *outline, check=True)
+    summary = json.loads((calibration / "summary.json").read_text())
+    study = load_study(ROOT / "decks" / deck / "study.yaml").with_microparameters(
+        **summary["estimate"])
+    assert study.scene == scene
+    own = tmp_path / "pycal"
+    scene_of(study).render(study, build_packing(study.specimen), own)
+    mine_data, own_data = (out / "specimen.data").read_text(), (own / "specimen.data").read_text()
+    for section in ("Atoms", "Bonds"):
+        assert _section(mine_data, section) == _section(own_data, section), section
+    mine_bonds, own_bonds = ((f / "bonds.lmp").read_text() for f in (out, own))
+    assert _commands(mine_bonds) == _commands(own_bonds)
+    assert len(_commands(own_bonds)) == len(_section(own_data, "Bonds").splitlines())
+    # every command of material.lmp is the deck's own, in the deck's order
+    deck_lines = _commands((own / scene_of(study).deck_name).read_text())
+    material = _commands((out / "material.lmp").read_text())
+    at = [deck_lines.index(line) for line in material]
+    assert at == sorted(at) and len(material) > 20
+
+
+@pytest.mark.slow
+def test_export_refuses_a_calibration_whose_study_has_changed(calibration, tmp_path):
+    summary = json.loads((calibration / "summary.json").read_text())
+    study = Path(summary["study"])
+    text = study.read_text()
+    try:
+        study.write_text(text.replace("ensemble: 2", "ensemble: 3"))
+        proc = pycal("export", calibration, "-o", tmp_path / "out")
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+        assert "calibration_key" in proc.stderr and "changed" in proc.stderr
+        assert not (tmp_path / "out").exists()
+    finally:
+        study.write_text(text)
+    pycal("export", calibration, "-o", tmp_path / "out", check=True)
+    material = (tmp_path / "out" / "material.lmp").read_text()
+    for p, value in summary["estimate"].items():
+        if p == "strength_scatter" and value == 0:
+            continue              # a deck without a scatter has no such variable
+        assert re.search(rf"^variable {p} +index {value:.12g} ", material, re.M), p
+    assert summary["calibration_key"] in material
