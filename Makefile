@@ -29,12 +29,12 @@ demo: $(STAMP)
 PYTEST  := $(BIN)/pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 test: $(STAMP)
-	$(BIN)/ruff check pycal tests benchmarks
+	$(BIN)/ruff check pycal tests benchmarks examples
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 	$(PYTEST) --durations=15
 
 test-fast: $(STAMP)
-	$(BIN)/ruff check pycal tests benchmarks
+	$(BIN)/ruff check pycal tests benchmarks examples
 	$(PYTEST) -m "not slow"
 
 docs: $(STAMP)

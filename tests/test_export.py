@@ -91,3 +91,38 @@ def test_export_refuses_a_calibration_whose_study_has_changed(calibration, tmp_p
             continue              # a deck without a scatter has no such variable
         assert re.search(rf"^variable {p} +index {value:.12g} ", material, re.M), p
     assert summary["calibration_key"] in material
+
+
+def _beam_peak_kN(calibration: Path, folder: Path, *notch: str) -> float:
+    """The example deck (examples/notched-beam/in.notched) on an 80 x 20 mm beam of the tiny
+    calibration, its supports 60 mm apart, its roller at 0.05 m/s (five times the example's:
+    what is claimed is an ordering of peaks, not their values): the peak of its curve.txt."""
+    import shutil
+    import subprocess
+
+    import numpy as np
+
+    from pycal.lammps_env import lmp_command
+
+    pycal("specimen", calibration, "-o", folder, "--rectangle", "80", "20", *notch, check=True)
+    shutil.copy(ROOT / "examples" / "notched-beam" / "in.notched", folder)
+    proc = subprocess.run([lmp_command(), "-var", "half_span", "0.03", "-var", "R", "0.004",
+                           "-var", "speed", "0.05",
+                           "-var", "travel_max_mm", "0.3", "-in", "in.notched"], cwd=folder,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    travel, load = np.loadtxt(folder / "curve.txt", comments="#", unpack=True)
+    peak = int(np.argmax(load))
+    assert load[peak] > 0 and load[-1] < 0.5 * load[peak]      # it peaked and broke
+    return float(load[peak])
+
+
+@pytest.mark.slow
+def test_the_notched_beam_example_runs_on_pycal_s_files_and_its_notch_weakens_the_beam(
+        calibration, tmp_path):
+    """A user's deck on `pycal specimen`'s files: the same beam and packing with a notch of a
+    sixth of its depth peaks lower than without (its ligament is 5/6 of the depth: a section
+    modulus (5/6)^2 = 0.69 of the whole, before any stress concentration)."""
+    plain = _beam_peak_kN(calibration, tmp_path / "plain")
+    notched = _beam_peak_kN(calibration, tmp_path / "notched", "--notch", "3.33", "1.5")
+    assert notched < 0.9 * plain, (notched, plain)
