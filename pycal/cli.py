@@ -323,9 +323,11 @@ def cmd_export(args) -> int:
 
 def cmd_specimen(args) -> int:
     """A bonded packing of the user's outline at the calibration's rules (export.py)."""
-    from .export import write_specimen
+    from .export import read_polygon, write_specimen
 
-    outline = ({"disc": args.disc} if args.disc else {"rectangle": tuple(args.rectangle)})
+    outline = ({"disc": args.disc} if args.disc else
+               {"polygon": read_polygon(Path(args.polygon))} if args.polygon else
+               {"rectangle": tuple(args.rectangle)})
     if args.notch:
         if not args.rectangle:
             raise StudyError("--notch", "notch", "a notch needs --rectangle (a beam)")
@@ -703,6 +705,8 @@ def build_parser() -> argparse.ArgumentParser:
     shape.add_argument("--disc", type=_positive_arg, metavar="D_MM", help="a disc of diameter D")
     shape.add_argument("--rectangle", type=_positive_arg, nargs=2, metavar=("W_MM", "H_MM"),
                        help="a rectangle W wide and H high")
+    shape.add_argument("--polygon", metavar="FILE",
+                       help="a polygon: a file of 'x y' vertex lines, mm")
     p.add_argument("--notch", type=_positive_arg, nargs=2, metavar=("DEPTH_MM", "WIDTH_MM"),
                    help="a notch sawn into the rectangle's bottom edge at mid-span")
     p.add_argument("--thickness-mm", type=_positive_arg, default=None,

@@ -145,6 +145,16 @@ def _write(out: Path, texts: dict) -> list[Path]:
 
 # ---- pycal specimen --------------------------------------------------------------------------
 
+def kept(packing: Packing, keep: np.ndarray) -> Packing:
+    """The packing with only the discs `keep` and the bonds between them; a disc left with no
+    bond is removed too (it would lie loose)."""
+    bonded = keep[packing.bonds[:, 0]] & keep[packing.bonds[:, 1]]
+    keep = keep & (np.bincount(packing.bonds[bonded].ravel(), minlength=len(keep)) > 0)
+    bonds = packing.bonds[keep[packing.bonds[:, 0]] & keep[packing.bonds[:, 1]]]
+    index = np.cumsum(keep) - 1
+    return replace(packing, x_m=packing.x_m[keep], r_m=packing.r_m[keep], bonds=index[bonds])
+
+
 def notched(packing: Packing, depth_m: float, width_m: float) -> Packing:
     """The packing with a notch sawn into its bottom edge at mid-span: every disc that
     reaches into the slot |x| < width / 2, y < bottom + depth is removed, with its bonds (a
@@ -152,10 +162,48 @@ def notched(packing: Packing, depth_m: float, width_m: float) -> Packing:
     x, r = packing.x_m, packing.r_m
     bottom = float(np.min(x[:, 1] - r))
     cut = (np.abs(x[:, 0]) - r < 0.5 * width_m) & (x[:, 1] - r < bottom + depth_m)
-    keep = ~cut
-    index = np.cumsum(keep) - 1
-    bonds = packing.bonds[keep[packing.bonds[:, 0]] & keep[packing.bonds[:, 1]]]
-    return replace(packing, x_m=x[keep], r_m=r[keep], bonds=index[bonds])
+    return kept(packing, ~cut)
+
+
+def read_polygon(path: Path) -> np.ndarray:
+    """A polygon's vertices (n, 2), mm, from a file of "x y" lines ('#' starts a comment);
+    refused (exit 2) unless it holds 3 or more vertices enclosing an area."""
+    if not path.is_file():
+        raise StudyError(path, "file", "missing: give a file of 'x y' vertex lines, mm")
+    rows = []
+    for k, line in enumerate(path.read_text().splitlines(), 1):
+        text = line.split("#")[0].split()
+        if not text:
+            continue
+        try:
+            x, y = (float(v) for v in text)
+        except ValueError:
+            raise StudyError(path, f"line {k}", f"{line.strip()!r}: a vertex is two numbers, "
+                                                "x y in mm") from None
+        if not (np.isfinite(x) and np.isfinite(y)):
+            raise StudyError(path, f"line {k}", "a vertex must be finite")
+        rows.append((x, y))
+    xy = np.array(rows)
+    area = 0.5 * abs(np.sum(xy[:, 0] * np.roll(xy[:, 1], -1) - np.roll(xy[:, 0], -1) * xy[:, 1])
+                     ) if len(rows) >= 3 else 0.0
+    if area <= 0:
+        raise StudyError(path, "vertices", f"{len(rows)} vertices enclosing no area: a polygon "
+                                           "needs 3 or more")
+    return xy
+
+
+def inside_polygon(packing: Packing, vertices_m: np.ndarray) -> np.ndarray:
+    """Which discs lie wholly inside the polygon: the centre inside (even-odd rule) and at
+    least a radius from every edge."""
+    from matplotlib.path import Path as Outline
+
+    x, r = packing.x_m, packing.r_m
+    inside = Outline(vertices_m).contains_points(x)
+    a, b = vertices_m, np.roll(vertices_m, -1, axis=0)
+    ab = b - a
+    t = np.clip(((x[:, None, :] - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+    gap = np.linalg.norm(x[:, None, :] - (a + t[..., None] * ab), axis=-1).min(axis=1)
+    return inside & (gap >= r)
 
 
 def side_groups(packing: Packing) -> dict:
@@ -180,17 +228,26 @@ def groups_text(groups: dict) -> str:
 
 def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, seed: int,
                    forced: bool) -> dict:
-    """The files of `pycal specimen` for `outline` ({"disc": D} or {"rectangle": (W, H),
-    "notch": (depth, width) or None, "thickness": T}, mm), as texts."""
+    """The files of `pycal specimen` for `outline` ({"disc": D}, {"rectangle": (W, H),
+    "notch": (depth, width) or None} or {"polygon": vertices (n, 2)}, with "thickness": T;
+    mm), as texts. A polygon's discs are centred on its bounding box's centre."""
     test = splitting_or_first(study)
     spec = replace(test.specimen, seed=seed, ensemble=1,
                    thickness_mm=outline.get("thickness") or test.specimen.thickness_mm)
+    polygon = outline.get("polygon")
     if "disc" in outline:
         spec = replace(spec, diameter_mm=outline["disc"], width_mm=None, height_mm=None)
+    elif polygon is not None:
+        # cut from a rectangle packed round it, as a core is cut from a cast block
+        lo, hi = polygon.min(axis=0), polygon.max(axis=0)
+        spec = replace(spec, width_mm=float(hi[0] - lo[0]), height_mm=float(hi[1] - lo[1]))
     else:
         width, height = outline["rectangle"]
         spec = replace(spec, width_mm=width, height_mm=height)
     packing = build_packing(spec)
+    if polygon is not None:
+        centred = (polygon - 0.5 * (polygon.min(axis=0) + polygon.max(axis=0))) * 1e-3
+        packing = kept(packing, inside_polygon(packing, centred))
     if outline.get("notch"):
         packing = notched(packing, outline["notch"][0] * 1e-3, outline["notch"][1] * 1e-3)
     type_of, types = bond_types(packing, test.numerics.bond_types)

@@ -126,3 +126,42 @@ def test_the_notched_beam_example_runs_on_pycal_s_files_and_its_notch_weakens_th
     plain = _beam_peak_kN(calibration, tmp_path / "plain")
     notched = _beam_peak_kN(calibration, tmp_path / "notched", "--notch", "3.33", "1.5")
     assert notched < 0.9 * plain, (notched, plain)
+
+
+@pytest.mark.slow
+def test_a_polygon_specimen_keeps_the_discs_wholly_inside_it(calibration, tmp_path):
+    """A right triangle, legs 60 and 40 mm: every disc of specimen.data lies inside it by at
+    least its radius (recomputed here from the legs: x, y >= r and the hypotenuse's distance
+    (a b - b x - a y) / sqrt(a^2 + b^2) >= r, in the triangle's own frame), every bond joins
+    two of them, and the discs are 30-50 % of those a full 60 x 40 rectangle holds: the triangle
+    is half its area, less the discs its edges cut (measured: 0.45)."""
+    import numpy as np
+
+    vertices = tmp_path / "triangle.txt"
+    vertices.write_text("# a right triangle, mm\n0 0\n60 0\n0 40\n")
+    out = tmp_path / "tri"
+    pycal("specimen", calibration, "-o", out, "--polygon", vertices, check=True)
+    data = (out / "specimen.data").read_text()
+    atoms = np.array([[float(v) for v in line.split()]
+                      for line in _section(data, "Atoms").splitlines()])
+    bonds = np.array([[int(v) for v in line.split()]
+                      for line in _section(data, "Bonds").splitlines()])
+    # the packing is centred on the triangle's bounding box: back to the triangle's frame, mm
+    x, y, r = atoms[:, 5] * 1e3 + 30, atoms[:, 6] * 1e3 + 20, atoms[:, 3] * 1e3 / 2
+    a, b = 60.0, 40.0
+    assert (x >= r - 1e-9).all() and (y >= r - 1e-9).all()
+    assert ((a * b - b * x - a * y) / np.hypot(a, b) >= r - 1e-9).all()
+    assert set(np.unique(bonds[:, 2:])) == set(range(1, len(atoms) + 1))
+    full = tmp_path / "rect"
+    pycal("specimen", calibration, "-o", full, "--rectangle", "60", "40", check=True)
+    whole = len(_section((full / "specimen.data").read_text(), "Atoms").splitlines())
+    assert 0.3 * whole < len(atoms) < 0.5 * whole, (len(atoms), whole)
+
+
+def test_a_bad_polygon_file_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "two.txt"
+    bad.write_text("0 0\n10 zero\n")
+    proc = pycal("specimen", tmp_path, "-o", tmp_path / "out", "--polygon", bad)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert str(bad) in proc.stderr and "line 2" in proc.stderr
+    assert not (tmp_path / "out").exists()
