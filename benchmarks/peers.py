@@ -199,7 +199,7 @@ def run_pycal(folder: Path, target_lists: dict, workers: int, log: Path) -> None
         if matches(lab, step) and not own_stop:
             own_stop.append(time.time())
         return step.result.get("status") == "ok" and all(
-            abs(step.result[k] / lab.target[k] - 1) <= 0.02 for k in KEYS)
+            abs(step.result[k] / lab.judge.target[k] - 1) <= 0.02 for k in KEYS)
 
     joint.run_points, Lab.matches = logged, strict
     try:

@@ -106,7 +106,8 @@ def _landing(cal) -> str:
     centre = cal.fits[0][0]
     for st in cal.lab.history:
         if st.kind in ("initial", "jump") and st.x == centre:
-            return (f"{st.errors[cal.lab.load_keys[0]]:.1f}, {st.errors[cal.lab.load_keys[1]]:.1f}")
+            load, disp = cal.lab.judge.load_keys
+            return f"{st.errors[load]:.1f}, {st.errors[disp]:.1f}"
     return "-"
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from .compression import outline_m
 from .curve import steadiness
+from .figures import cov_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -34,7 +35,7 @@ DECK_NAME = "in.bending"
 TEMPLATE = "in.bending.j2"
 CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
                  "deflection_mm")
-SPAN_OVER_DEPTH = 3.0         # EN 12390-5: span 3 d (of a beam 4 d long, study.py)
+SPAN_OVER_DEPTH = 3.0         # EN 12390-5: span 3 d (of a beam 4 d long, declarations.py)
 ROLLER_OVER_DEPTH = 0.2       # the three cylinders' radius: d / 5 (10 mm on a 50 mm beam)
 # the roller's travel at the peak is about DEFLECTION_LAW * sigma_c / E_c * l^2 / d (beam
 # theory: f l^2 / (6 E d) at the flexural strength f; measured on decks/small-bending,
@@ -188,3 +189,17 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
         "span_mm": span * 1e3, "depth_mm": depth_m * 1e3,
         **assess(curve, start, depth_m * 1e3, span * 1e3, status, steady["quasi_static"]),
     }
+
+
+def peak_text(result: dict) -> str:
+    """A run's (or an ensemble member's) figures at the peak, as `pycal run` prints them."""
+    return (f"flexural strength {num(result['flexural_strength_MPa'])} MPa at "
+            f"{num(result['peak_displacement_mm'])} mm, mid-span deflection "
+            f"{num(result['deflection_at_peak_mm'])} mm")
+
+
+def ensemble_text(result: dict) -> str:
+    """An ensemble's mean figures, as `pycal run` prints them."""
+    return (f"flexural strength {num(result['flexural_strength_MPa'])} +- "
+            f"{num(result['flexural_strength_se_MPa'])} MPa (se; CoV "
+            f"{cov_text(result['peak_load_cov'])})")

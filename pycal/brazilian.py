@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .curve import steadiness
+from .figures import cov_text, num
 from .render import DECK_NAME, render_deck  # noqa: F401 - the scene's deck, for scene.py
 from .specimen import Packing
 from .study import Study
@@ -142,3 +143,16 @@ def with_displacement(result: dict, study: Study) -> dict:
         return {**result, "peak_displacement_mm": result.get("platen_displacement_mm"),
                 "initial_slope_kN_per_mm": result.get("platen_initial_slope_kN_per_mm")}
     return result
+
+
+def peak_text(result: dict) -> str:
+    """A run's (or an ensemble member's) figures at the peak, as `pycal run` prints them."""
+    return f"peak {result['peak_load_kN']:.4g} kN at {result['peak_displacement_mm']:.4g} mm"
+
+
+def ensemble_text(result: dict) -> str:
+    """An ensemble's mean figures, as `pycal run` prints them."""
+    return (f"peak {num(result['peak_load_kN'])} +- {num(result['peak_load_se_kN'])} kN "
+            f"(se; CoV {cov_text(result['peak_load_cov'])}) at "
+            f"{num(result['peak_displacement_mm'])} +- "
+            f"{num(result['peak_displacement_se_mm'])} mm")

@@ -34,12 +34,13 @@ import time
 
 import numpy as np
 
-from . import joint
+from . import joint, summaries
 from . import jump as jump_rules
 from .compliance import compliance_summary
 from .ensemble import LAB_FLOOR
 from .fit import fit_table, stiffness_target
-from .lab import Lab, Step
+from .judge import Step
+from .lab import Lab
 from .optimize import LinearModel, misfit, pinning, solve
 from .scene import se_key
 from .store import Store
@@ -167,12 +168,13 @@ class Calibration:
                                    scheduler=self.lab.scheduler, progress=self.progress,
                                    label="calibration sweep")
         self.lab.count_runs(results)
-        stacked = (*self.lab.fitted, *map(se_key, self.lab.fitted))
+        stacked = (*self.lab.judge.fitted, *map(se_key, self.lab.judge.fitted))
         rows = usable_rows(table_rows(points, results, stacked))
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
         fit = fit_table(rows, centre, free, cal.r2_threshold, source=str(self.study.path),
-                        responses=self.lab.fitted, rule="t" if cal.design == "cheap" else "r2")
+                        responses=self.lab.judge.fitted,
+                        rule="t" if cal.design == "cheap" else "r2")
         self.fits.append((centre, steps, fit, table_rows(points, results, stacked),
                           member_rows(points, results)))
         return fit
@@ -180,13 +182,13 @@ class Calibration:
     def _solve(self, model, centre, steps, anchor):
         study = self.study
         return solve(model, centre, steps, study.free(), study.fixed, study.constraints,
-                     self.lab.fit_target, study.calibration.objective, source=str(study.path),
+                     self.lab.judge.fit_target, study.calibration.objective, source=str(study.path),
                      anchor=anchor)
 
     def _jump(self, current: Step) -> Step:
         """Rescaling runs from X0 (`current`) by the rules of jump.py; the best of them."""
-        x0, keys, lab = current.x, self.lab.jump_keys, self.lab
-        aim = tuple(math.log(lab.target[k]) for k in keys)
+        x0, keys, lab = current.x, self.lab.judge.jump_keys, self.lab
+        aim = tuple(math.log(lab.judge.target[k]) for k in keys)
         steps = [current]
 
         def evaluate(log_s: float, log_e: float) -> jump_rules.Probe | None:
@@ -202,7 +204,7 @@ class Calibration:
             steps.append(nxt)
             return jump_rules.probe(nxt.result, keys, log_s, log_e)
 
-        law = jump_rules.MODULUS_LAW if lab.fit_compliance else jump_rules.PHYSICS
+        law = jump_rules.MODULUS_LAW if lab.judge.fit_compliance else jump_rules.PHYSICS
         probes = jump_rules.search(evaluate, jump_rules.probe(current.result, keys, 0.0, 0.0),
                                    aim, law)
         return steps[jump_rules.best(probes, aim)]
@@ -227,7 +229,7 @@ class Calibration:
             best, done, fit_used, centre_steps = self._iterate(best, current, fit,
                                                                centre_steps, iterations)
             self._best = best
-            self.lab.read_with(best)     # the held-out check and the report read with its C
+            self.lab.judge.read_with(best)     # the held-out check and the report read with its C
             self.phase = "the held-out check"
             return self._summary(best, done, fit_used, centre_steps, start)
         except StudyError as exc:
@@ -249,18 +251,18 @@ class Calibration:
         x0 = study.initial.as_dict()
         steps = {p: abs(v) for p, v in study.steps.items()}
         current = Step("initial", dict(x0), {}, {})
-        if self.lab.main is not None:
+        if self.lab.judge.main is not None:
             current = self.lab.run("initial", x0, plan=self.lab.plan("first"),
                                    jump_only=bool(study.tests))
             # a run with no peak before the displacement limit still bounds the peak from
             # below: the jump can start from it
             if current.result["status"] not in ("ok", "no_peak") or any(
-                    current.result.get(k) is None for k in self.lab.jump_keys):
+                    current.result.get(k) is None for k in self.lab.judge.jump_keys):
                 raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
                                          f"{current.result['status']} "
-                                         f"({', '.join(self.lab.jump_keys)}: "
+                                         f"({', '.join(self.lab.judge.jump_keys)}: "
                                          + ", ".join(str(current.result.get(k))
-                                                     for k in self.lab.jump_keys) + "): "
+                                                     for k in self.lab.judge.jump_keys) + "): "
                                          f"{current.result.get('reason', '')}")
             # the jump runs one packing at a time: the other core builds the sweep's packings
             # and the first verification's and held-out check's
@@ -305,7 +307,7 @@ class Calibration:
         jac = model.jacobian(free)
         done, radius = 0, TRUST_RADIUS
         fit_used = fit
-        while not self.lab.matches(best) and done < iterations:
+        while not self.lab.judge.matches(best) and done < iterations:
             if not best.measured:
                 # no lab mean to correct from (fewer valid tests than ensemble.LAB_FLOOR)
                 self.notes.append("no mean of valid tests at the best point (fewer than "
@@ -374,36 +376,36 @@ class Calibration:
                                   "slopes")
                 centre_steps = last_steps
         model_used = LinearModel(fit_used.intercepts, fit_used.coefficients)
-        spread = lab.intervals(best, model_used, fit_used, centre_steps, self.notes)
-        pinned = pinning(model_used, free, centre_steps, lab.fit_target, fit_used)
+        spread = lab.judge.intervals(best, model_used, fit_used, centre_steps, self.notes)
+        pinned = pinning(model_used, free, centre_steps, lab.judge.fit_target, fit_used)
         pinned["needs"].update(spread.pop("unbounded"))     # too scattered to bound
         # 5. held out, after every decision: fresh packings, a prediction of the fitted tests
         held = lab.measure("holdout", best.x, "holdout",
                            compliance=best.compliance_read_mm_per_kN)
-        checks = lab.holdout_verdicts(held, spread, model_used)
+        checks = lab.judge.holdout_verdicts(held, spread, model_used)
         return {
             "with_stiffness": stiffness_target(study, self.fits[-1], best.result, model_used,
-                                               lab.target),
+                                               lab.judge.target),
             "estimate": best.x,
             "verified": _public(best.result),
             "error_percent": best.error_percent(),
             "iterations": done, "runs": lab.runs, "runs_used": len(lab.used),
             "wall_s": round(time.perf_counter() - start, 2),
-            "converged": lab.matches(best),
-            "stopped_by": {r: b["by"] for r, b in lab.bounds(best).items()},
+            "converged": lab.judge.matches(best),
+            "stopped_by": {r: b["by"] for r, b in lab.judge.bounds(best).items()},
             "jump": {"from": x0, "to": self.fits[0][0]},
             "best_run_dir": best.result["run_dir"],
-            "objective": misfit({r: best.result[r] for r in lab.responses}, lab.target,
+            "objective": misfit({r: best.result[r] for r in lab.judge.responses}, lab.judge.target,
                                 study.calibration.objective),
             **spread,
             "pinning": pinned,
             "slope_steps": {p: centre_steps[p] for p in free},   # what the intervals stand on
-            "compliance": compliance_summary(lab.fit_compliance, lab.main,
+            "compliance": compliance_summary(lab.judge.fit_compliance, lab.judge.main,
                                              best.compliance, self.notes),
-            "responses": list(lab.responses),
-            "holdout": lab.holdout_summary(held, checks),
-            "tests": lab.tests_table(best, held, checks),
-            **lab.ensembles_summary(best, held),
+            "responses": list(lab.judge.responses),
+            "holdout": summaries.holdout_summary(lab.judge, held, checks),
+            "tests": summaries.tests_table(lab.judge, best, held, checks),
+            **summaries.ensembles_summary(lab.judge, best, held),
             "left_out_not_quasi_static": self.left_out, "notes": self.notes,
             "invalid_runs": sum(s.result.get("valid") is False for s in lab.history),
         }

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from .figures import num
 from .lammps_env import LammpsUnavailable
 from .study import PARAMETERS, StudyError, load_study, shown_parameters
 
@@ -24,26 +25,11 @@ def _print_json(obj) -> None:
 
 def _peak_text(result: dict) -> str:
     """A run's (or an ensemble mean's) figures at the peak, in its scene's words."""
+    from .scene import SCENES
+
     if result.get("peak_load_kN") is None:
         return "no peak"
-    if result.get("scene") == "bending" or result.get("flexural_strength_MPa") is not None:
-        return (f"flexural strength {_num(result['flexural_strength_MPa'])} MPa at "
-                f"{_num(result['peak_displacement_mm'])} mm, mid-span deflection "
-                f"{_num(result['deflection_at_peak_mm'])} mm")
-    if result.get("scene") == "tension" or result.get("tensile_strength_MPa") is not None:
-        return (f"tensile strength {_num(result['tensile_strength_MPa'])} MPa at "
-                f"{_num(result['peak_displacement_mm'])} mm, E "
-                f"{_num(result['youngs_modulus_GPa'])} GPa, crack at y = "
-                f"{_num(result['crack_y_mm'])} mm")
-    if result.get("scene") == "compression" or result.get("peak_stress_MPa") is not None:
-        damage = result.get("gauge_damage_share")
-        cracked = (f" (its gauge length had lost {damage:.1%} of its bonds by half the peak: no "
-                   "elastic reading)" if result.get("youngs_modulus_GPa") is None
-                   and damage is not None else "")
-        return (f"UCS {_num(result['peak_stress_MPa'])} MPa at axial strain "
-                f"{_num(result['axial_strain_at_peak'])}, E {_num(result['youngs_modulus_GPa'])}"
-                f" GPa, Poisson's ratio {_num(result['poisson_ratio'])}{cracked}")
-    return f"peak {result['peak_load_kN']:.4g} kN at {result['peak_displacement_mm']:.4g} mm"
+    return SCENES[result.get("scene") or "brazilian"].peak_text(result)
 
 
 def _print_result(name: str, result: dict) -> None:
@@ -74,10 +60,10 @@ def cmd_run(args) -> int:
     result = run_ensemble(study, Store(), workers=args.workers, scheduler=args.scheduler,
                           progress=False)
     if study.specimen.ensemble == 1 and result.get("run_dir"):
-        from .brazilian import reading
         from .report import plot_run_curve
-        how = reading(study) if study.scene == "brazilian" else ("platens", 0.0)
-        result["curve_png"] = str(plot_run_curve(result["run_dir"], *how))
+        from .scene import scene_of
+        result["curve_png"] = str(plot_run_curve(result["run_dir"],
+                                                 *scene_of(study).reading(study)))
     if not args.json:
         if study.specimen.ensemble == 1:
             _print_result(study.name, result)
@@ -99,29 +85,9 @@ def _print_ensemble(study, result: dict) -> None:
         print(f"  seed {m['seed']}: {m['status']}, {_peak_text({**m, 'scene': study.scene})}"
               + ("" if m["valid"] else f" (invalid: {m['invalid_reason']})")
               + f"  {m['run_dir']}")
-    cov = result["peak_load_cov"]
-    if study.scene == "bending":
-        figures = (f"flexural strength {_num(result['flexural_strength_MPa'])} +- "
-                   f"{_num(result['flexural_strength_se_MPa'])} MPa (se; CoV "
-                   f"{'-' if cov is None else format(cov, '.0%')})")
-    elif study.scene == "tension":
-        figures = (f"tensile strength {_num(result['tensile_strength_MPa'])} +- "
-                   f"{_num(result['tensile_strength_se_MPa'])} MPa (se; CoV "
-                   f"{'-' if cov is None else format(cov, '.0%')}), E "
-                   f"{_num(result['youngs_modulus_GPa'])} +- "
-                   f"{_num(result['youngs_modulus_se_GPa'])} GPa")
-    elif study.scene == "compression":
-        figures = (f"UCS {_num(result['peak_stress_MPa'])} +- "
-                   f"{_num(result['peak_stress_se_MPa'])} MPa (se; CoV "
-                   f"{'-' if cov is None else format(cov, '.0%')}), E "
-                   f"{_num(result['youngs_modulus_GPa'])} +- "
-                   f"{_num(result['youngs_modulus_se_GPa'])} GPa, Poisson's ratio "
-                   f"{_num(result['poisson_ratio'])} +- {_num(result['poisson_ratio_se'])}")
-    else:
-        figures = (f"peak {_num(result['peak_load_kN'])} +- {_num(result['peak_load_se_kN'])} kN "
-                   f"(se; CoV {'-' if cov is None else format(cov, '.0%')}) at "
-                   f"{_num(result['peak_displacement_mm'])} +- "
-                   f"{_num(result['peak_displacement_se_mm'])} mm")
+    from .scene import scene_of
+
+    figures = scene_of(study).ensemble_text(result)
     print(f"{study.name}: ensemble of {result['ensemble']}, status {result['status']}: "
           f"{figures}; {result['valid_fraction']:.0%} valid; {result['wall_s']:.1f} s")
     invalid = [m for m in result["members"] if m["valid"] is not True]
@@ -156,10 +122,6 @@ def _single_test(study, command: str):
         raise StudyError(study.path, "tests", f"pycal {command} takes a single-test study; a "
                          "study with tests: runs with pycal run and pycal calibrate")
     return study
-
-
-def _num(v) -> str:
-    return "-" if v is None else f"{v:.4g}"
 
 
 def cmd_render(args) -> int:
@@ -425,19 +387,19 @@ def cmd_calibrate(args) -> int:
             for p, val in summary["estimate"].items()
             if p in shown_parameters(summary["estimate"], summary["interval"])))
         mean_of = mean_label(n, summary["packings"]["verified_counted"])
-        spread = (f"({mean_of}) {_num(v['peak_load_kN'])} +- {_num(v['peak_load_se_kN'])}"
-                  f" kN at {_num(v['peak_displacement_mm'])} +- "
-                  f"{_num(v['peak_displacement_se_mm'])} mm" if n > 1 else
-                  f"(one packing) {_num(v['peak_load_kN'])} kN at "
-                  f"{_num(v['peak_displacement_mm'])} mm")
+        spread = (f"({mean_of}) {num(v['peak_load_kN'])} +- {num(v['peak_load_se_kN'])}"
+                  f" kN at {num(v['peak_displacement_mm'])} +- "
+                  f"{num(v['peak_displacement_se_mm'])} mm" if n > 1 else
+                  f"(one packing) {num(v['peak_load_kN'])} kN at "
+                  f"{num(v['peak_displacement_mm'])} mm")
         print(f"verified {spread}; errors load {e['load']:.2f} %, "
               f"displacement {e['displacement']:.2f} %; {runs_text(summary)}, "
               f"{summary['iterations']} iterations, {summary['wall_s']:.0f} s")
         held_counted, held_n = summary["packings"]["holdout_counted"], len(h["seeds"] or [])
         print(f"held out (seeds {', '.join(map(str, h['seeds'] or []))}"
               + ("" if held_counted == held_n else f"; the {held_counted} valid tests") + "): "
-              f"{_num(h['peak_load_kN'])} +- {_num(h['peak_load_se_kN'])} kN at "
-              f"{_num(h['peak_displacement_mm'])} +- {_num(h['peak_displacement_se_mm'])} mm; "
+              f"{num(h['peak_load_kN'])} +- {num(h['peak_load_se_kN'])} kN at "
+              f"{num(h['peak_displacement_mm'])} +- {num(h['peak_displacement_se_mm'])} mm; "
               f"errors load {h['error_percent']['load']:.1f} %, displacement "
               f"{h['error_percent']['displacement']:.1f} %: {_verdict_words(h['verdict'])}")
         if not study.tests:
@@ -459,9 +421,9 @@ def cmd_calibrate(args) -> int:
         if study.tests:
             for name, test in summary["tests"].items():
                 print(f"{name} ({test['scene']}): " + "; ".join(
-                    f"{q} target {_num(r['target'])}, verified {_num(r['verified'])} +- "
-                    f"{_num(r['verified_se'])}, held out {_num(r['holdout'])} +- "
-                    f"{_num(r['holdout_se'])} "
+                    f"{q} target {num(r['target'])}, verified {num(r['verified'])} +- "
+                    f"{num(r['verified_se'])}, held out {num(r['holdout'])} +- "
+                    f"{num(r['holdout_se'])} "
                     f"({_interval_text(r['holdout_check']) + ', ' if r['holdout_check'] else ''}"
                     f"{r['verdict']})"
                     for q, r in test["quantities"].items()))
@@ -489,7 +451,7 @@ def _verdict_words(word: str) -> str:
 
 
 def _interval_text(check: dict) -> str:
-    return f"[{_num(check['interval'][0])}, {_num(check['interval'][1])}]"
+    return f"[{num(check['interval'][0])}, {num(check['interval'][1])}]"
 
 
 def _check_text(name: str, check: dict | None, unit: str) -> str:
@@ -497,7 +459,7 @@ def _check_text(name: str, check: dict | None, unit: str) -> str:
     mean and the se of each of its parts."""
     if check is None:
         return f"{name}: none (no scatter measured)"
-    parts = ", ".join(f"{k} +- {_num(v)}" for k, v in check["parts_se"].items())
+    parts = ", ".join(f"{k} +- {num(v)}" for k, v in check["parts_se"].items())
     return f"{name} {_interval_text(check)} {unit} ({parts})"
 
 

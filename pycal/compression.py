@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .curve import steadiness
+from .figures import cov_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -306,3 +307,24 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
         "specimen_width_mm": width * 1e3, "specimen_height_mm": height_m * 1e3,
         **assess(curve, cracks, height_m * 1e3, status, steady["quasi_static"]),
     }
+
+
+def peak_text(result: dict) -> str:
+    """A run's (or an ensemble member's) figures at the peak, as `pycal run` prints them."""
+    damage = result.get("gauge_damage_share")
+    cracked = (f" (its gauge length had lost {damage:.1%} of its bonds by half the peak: no "
+               "elastic reading)" if result.get("youngs_modulus_GPa") is None
+               and damage is not None else "")
+    return (f"UCS {num(result['peak_stress_MPa'])} MPa at axial strain "
+            f"{num(result['axial_strain_at_peak'])}, E {num(result['youngs_modulus_GPa'])}"
+            f" GPa, Poisson's ratio {num(result['poisson_ratio'])}{cracked}")
+
+
+def ensemble_text(result: dict) -> str:
+    """An ensemble's mean figures, as `pycal run` prints them."""
+    return (f"UCS {num(result['peak_stress_MPa'])} +- "
+            f"{num(result['peak_stress_se_MPa'])} MPa (se; CoV "
+            f"{cov_text(result['peak_load_cov'])}), E "
+            f"{num(result['youngs_modulus_GPa'])} +- "
+            f"{num(result['youngs_modulus_se_GPa'])} GPa, Poisson's ratio "
+            f"{num(result['poisson_ratio'])} +- {num(result['poisson_ratio_se'])}")

@@ -40,7 +40,7 @@ MEMBER_KEYS = ("seed", "status", "peak_load_kN", "peak_displacement_mm", "valid"
 # a lab's mean needs 3 valid tests (an se on 2 degrees of freedom; EN 12390-6 reports a
 # splitting strength from 3 specimens). An ensemble of fewer than 3 packings is no lab's mean
 # at all (the paper's one-packing calibration): it keeps every member, and its validity is
-# each member's verdict and lab.validity_warning's
+# each member's verdict and judge.validity_warning's
 LAB_FLOOR = 3
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from . import __version__
 from .render import BONDS_NAME, DATA_NAME, data_tables, environment, scatter_seed
+from .scene import scene_of
 from .specimen import Packing, bond_coeff_rows, bond_types, build_packing, specimen_hash
 from .study import Study, StudyError, load_study
 
@@ -70,7 +71,7 @@ def calibrated(folder: Path, force: bool) -> tuple[dict, Study]:
 def splitting_or_first(study: Study) -> Study:
     """The test whose specimen and numerics the material is read at: the splitting test."""
     tests = study.named_tests()
-    return next((t for _, t in tests if t.scene == "brazilian"), tests[0][1])
+    return next((t for _, t in tests if scene_of(t).splitting), tests[0][1])
 
 
 def material_text(summary: dict, study: Study, folder: Path, thickness_m: float,

@@ -280,9 +280,10 @@ def stiffness_target(study, last_sweep: tuple, verified: dict, model, target: di
     ensemble's. (The splitting test's alone: a joint study has its other tests' quantities.)"""
     from .brazilian import initial_slope_kN_per_mm
     from .optimize import with_stiffness
+    from .scene import scene_of
     from .sweep import usable_rows
 
-    if study.tests or study.scene != "brazilian":
+    if study.tests or not scene_of(study).splitting:
         return None
     centre, steps, _, rows, _ = last_sweep
     slopes = stiffness_slopes(usable_rows(rows), centre, study.free(),

@@ -41,7 +41,7 @@ def primary(study: Study) -> tuple[str | None, Study] | None:
     """The test the physics jump and the report's curves are of: the first Brazilian test
     with a target (None when the study has none)."""
     for name, test in study.named_tests():
-        if test.scene == "brazilian" and test.target is not None:
+        if scene_of(test).splitting and test.target is not None:
             return name, test
     return None
 
@@ -92,7 +92,7 @@ def run_points(study: Study, points: list[dict], store, *, only: list | None = N
 
 def stack(named: list[tuple[str, Study, dict]]) -> dict:
     """One state point's stacked result from its tests' ensemble results."""
-    first = next((r for _, t, r in named if t.scene == "brazilian"), named[0][2])
+    first = next((r for _, t, r in named if scene_of(t).splitting), named[0][2])
     out = dict(first)
     out["counts"] = {}
     for name, test, r in named:

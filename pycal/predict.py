@@ -34,7 +34,8 @@ import numpy as np
 
 from . import verdict
 from .ensemble import mean_label, run_ensembles
-from .lab import BATCH_PACKINGS, half_width_percent, measured_count
+from .judge import half_width_percent, measured_count
+from .lab import BATCH_PACKINGS
 from .optimize import PHYSICAL_LOWER, packings_dof, parameter_parts
 from .scene import se_key
 from .study import Study
@@ -167,7 +168,7 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
 def _imprecise(study: Study, test: Study, centre: dict) -> bool:
     """With calibration.precision_percent, whether a prediction's ensemble at the estimate
     needs another batch: some target quantity's 95 % half-width (1.96 se / mean, the
-    precision rule's count, lab.half_width_percent) is wider than the precision, and fewer than
+    precision rule's count, judge.half_width_percent) is wider than the precision, and fewer than
     calibration.max_packings packings are in (a run that failed stops it)."""
     cal = study.calibration
     if not cal.precision_percent or centre.get("status") != "ok" or len(

@@ -10,8 +10,10 @@ import numpy as np
 from .brazilian import DISPLACEMENT_LABEL, load_displacement, reading
 from .calibrate import runs_text
 from .ensemble import mean_label, valid_count
+from .figures import num
 from .fit import fit_markdown, plot_fit
 from .optimize import misfit
+from .scene import SCENES
 from .specimen import load_packing
 from .study import PARAMETER_UNITS, PARAMETERS, shown_parameters
 
@@ -87,8 +89,8 @@ def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> di
 def _plot_curves(cal, path: Path) -> None:
     """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
-    t = cal.lab.main[1].target
-    which, compliance = reading(cal.lab.main[1])
+    t = cal.lab.judge.main[1].target
+    which, compliance = reading(cal.lab.judge.main[1])
     best = cal.best()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax in axes:
@@ -122,7 +124,7 @@ def _plot_history(cal, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     n = np.arange(len(cal.lab.history))
     labels = {"peak_load_kN": "peak load", "peak_displacement_mm": "displacement at peak"}
-    for r in cal.lab.responses:
+    for r in cal.lab.judge.responses:
         errors = [s.errors.get(r) for s in cal.lab.history]
         ax.semilogy(n, [np.nan if e is None else max(e, 1e-3) for e in errors], "o-",
                     label=labels.get(r, r))
@@ -226,18 +228,13 @@ def _plot_band(result: dict, target: dict, study, path: Path) -> None:
     _finish(plt, fig, ax, path)
 
 
-# a prediction's curve: the load against the reading its scene's strength stands on (the
-# beam's mid-span deflection; the grips' or platens' travel otherwise)
-PREDICTION_ABSCISSA = {"bending": ("deflection_mm", "mid-span deflection (mm)"),
-                       "tension": ("displacement_mm", "grips' opening (mm)")}
-PLATENS = ("displacement_mm", "platens' travel (mm)")
 
 
 def prediction_members(prediction: dict, quantity: str) -> list[tuple[np.ndarray, float]]:
     """Each ok member's (reading mm, `quantity`) curve and its `quantity`: the load scaled by
     the run's own quantity over its peak load (a strength is the load over a section factor,
     w t for tension, 2 t d^2 / (3 l) for a beam), so its maximum is the value it reports."""
-    column, _ = PREDICTION_ABSCISSA.get(prediction["scene"], PLATENS)
+    column, _ = SCENES[prediction["scene"]].abscissa
     out = []
     for m in prediction.get("members") or []:
         path = Path(m.get("run_dir") or "") / "curve.csv"
@@ -276,7 +273,7 @@ def plot_prediction(name: str, prediction: dict, path: Path) -> bool:
     if row.get("interval"):
         ax.axhspan(*row["interval"], color="C1", alpha=0.15, label="95 % prediction interval")
     ax.axhline(row["target"], color="r", ls="--", label=f"target {row['target']:.4g}")
-    _, label = PREDICTION_ABSCISSA.get(prediction["scene"], PLATENS)
+    _, label = SCENES[prediction["scene"]].abscissa
     ax.set_xlabel(label)
     ax.set_ylabel("load as " + quantity.replace("_MPa", " (MPa)").replace("_", " "))
     ax.set_title(f"{name} ({prediction['scene']}) at the estimate", fontsize=9)
@@ -306,16 +303,16 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     best = cal.best()
-    if cal.lab.main is None:        # no splitting test: the tests' tables are the report
+    if cal.lab.judge.main is None:        # no splitting test: the tests' tables are the report
         return _write_tests_only(cal, summary, folder, fit, free)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
-    load_key, disp_key = cal.lab.load_keys
-    target = {"peak_load_kN": cal.lab.target[load_key],
-              "peak_displacement_mm": cal.lab.target[disp_key]}
-    main_result = best.result["tests"][cal.lab.jump_test] if study.tests else best.result
+    load_key, disp_key = cal.lab.judge.load_keys
+    target = {"peak_load_kN": cal.lab.judge.target[load_key],
+              "peak_displacement_mm": cal.lab.judge.target[disp_key]}
+    main_result = best.result["tests"][cal.lab.judge.jump_test] if study.tests else best.result
     _plot_curves(cal, folder / "curves.png")
-    cracks = plot_cracks(cal.lab.main[1], main_result["run_dir"], folder / "cracks.png",
+    cracks = plot_cracks(cal.lab.judge.main[1], main_result["run_dir"], folder / "cracks.png",
                          cal.store.root)
     n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
@@ -327,9 +324,9 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"{study.calibration.tolerance_percent} %; ensemble of {n} packing(s) (seeds "
              f"{', '.join(map(str, best.result.get('seeds') or []))}).", "",
              f"**Held out** (seeds {', '.join(map(str, hold['seeds'] or []))}, never used in "
-             f"the calibration): {_fmt(hold['peak_load_kN'])} +- "
-             f"{_fmt(hold['peak_load_se_kN'])} kN at {_fmt(hold['peak_displacement_mm'])} +- "
-             f"{_fmt(hold['peak_displacement_se_mm'])} mm, errors "
+             f"the calibration): {num(hold['peak_load_kN'])} +- "
+             f"{num(hold['peak_load_se_kN'])} kN at {num(hold['peak_displacement_mm'])} +- "
+             f"{num(hold['peak_displacement_se_mm'])} mm, errors "
              f"{hold['error_percent']['load']:.1f} % (load) and "
              f"{hold['error_percent']['displacement']:.1f} % (displacement): "
              f"**{hold['verdict']}**. The held-out check is a prediction of the fitted tests on "
@@ -339,7 +336,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
              f"wider than {study.calibration.verdict_percent:g} % of the target "
              "(calibration.verdict_percent).", "",
              *(f"- {name}: {_check_cell(hold['checks'].get(key))}" for name, key in
-               zip(("load", "displacement"), cal.lab.load_keys, strict=True)), "",
+               zip(("load", "displacement"), cal.lab.judge.load_keys, strict=True)), "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
@@ -383,20 +380,20 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
               f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
               f"| verified ({mean_label(n, summary['packings']['verified_counted'])} +- se) | "
-              f"{_fmt(v['peak_load_kN'])} +- "
-              f"{_fmt(v['peak_load_se_kN'])} | {_fmt(v['peak_displacement_mm'])} +- "
-              f"{_fmt(v['peak_displacement_se_mm'])} |",
+              f"{num(v['peak_load_kN'])} +- "
+              f"{num(v['peak_load_se_kN'])} | {num(v['peak_displacement_mm'])} +- "
+              f"{num(v['peak_displacement_se_mm'])} |",
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(main_result, target, cal.lab.main[1], folder / "band.png")
+        _plot_band(main_result, target, cal.lab.judge.main[1], folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
                   "| packing seed | status | peak load (kN) | displacement (mm) | valid |",
                   "|---:|---|---:|---:|---|"]
-        lines += [f"| {m['seed']} | {m['status']} | {_fmt(m['peak_load_kN'])} | "
-                  f"{_fmt(m['peak_displacement_mm'])} | {m['valid']} |"
+        lines += [f"| {m['seed']} | {m['status']} | {num(m['peak_load_kN'])} | "
+                  f"{num(m['peak_displacement_mm'])} | {m['valid']} |"
                   for m in main_result["members"]]
         lines += ["", "Standard error of the mean peak load against the number of packings "
                   "(the full ensemble's sd / sqrt(n)):", "",
@@ -416,9 +413,9 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
               "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for n, s in enumerate(cal.lab.history):
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
-                     f"{s.x['tau_c']:.4g} | {_fmt(s.result.get('peak_load_kN'))} | "
-                     f"{_fmt(s.result.get('peak_displacement_mm'))} | "
-                     f"{_fmt(s.errors.get(load_key))} | {_fmt(s.errors.get(disp_key))} | "
+                     f"{s.x['tau_c']:.4g} | {num(s.result.get('peak_load_kN'))} | "
+                     f"{num(s.result.get('peak_displacement_mm'))} | "
+                     f"{num(s.errors.get(load_key))} | {num(s.errors.get(disp_key))} | "
                      f"{_fraction(s.result)} |")
     lines += ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
               fit_markdown(fit, free), "![regression](fit.png)", "",
@@ -437,8 +434,8 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                   "| displacement (mm) | initial error % | estimate error % |", "|---:|---:|---:|"]
         for d in study.target.error_displacements_mm:
             k = f"{d:g}"
-            lines.append(f"| {k} | {_fmt(cmp_init.get('relative_error_percent', {}).get(k))} | "
-                         f"{_fmt(cmp_best.get('relative_error_percent', {}).get(k))} |")
+            lines.append(f"| {k} | {num(cmp_init.get('relative_error_percent', {}).get(k))} | "
+                         f"{num(cmp_best.get('relative_error_percent', {}).get(k))} |")
         lines.append("")
     r = main_result
     validity = ("a valid test: the splitting crack started "
@@ -460,7 +457,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     if invalid:
         lines += ["## Runs that were not valid tests", "",
                   "| run | kind | peak load (kN) | why |", "|---:|---|---:|---|"]
-        lines += [f"| {n} | {s.kind} | {_fmt(s.result.get('peak_load_kN'))} | "
+        lines += [f"| {n} | {s.kind} | {num(s.result.get('peak_load_kN'))} | "
                   f"{s.result.get('invalid_reason')} |" for n, s in invalid]
         lines.append("")
     return _finish_report(cal, summary, folder, lines)
@@ -471,7 +468,7 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
     history.json."""
     (folder / "report.md").write_text("\n".join(lines))
     summary = {**summary, "objective_check": misfit(
-        {r: cal.best().result[r] for r in cal.lab.responses}, cal.lab.target,
+        {r: cal.best().result[r] for r in cal.lab.judge.responses}, cal.lab.judge.target,
         cal.study.calibration.objective)}
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
                                                     default=str))
@@ -515,11 +512,11 @@ def _tests_lines(summary: dict) -> list[str]:
     for name, test in summary.get("tests", {}).items():
         for q, row in test["quantities"].items():
             lines.append(
-                f"| {name} ({test['scene']}) | {q} | {_fmt(row['target'])} +- "
-                f"{_fmt(row['target_se'])} | {_fmt(row['verified'])} +- "
-                f"{_fmt(row['verified_se'])} | {_fmt(row['verified_error_percent'])} | "
-                f"{_fmt(row['holdout'])} +- {_fmt(row['holdout_se'])} | "
-                f"{_fmt(row['holdout_error_percent'])} | {_check_cell(row['holdout_check'])} "
+                f"| {name} ({test['scene']}) | {q} | {num(row['target'])} +- "
+                f"{num(row['target_se'])} | {num(row['verified'])} +- "
+                f"{num(row['verified_se'])} | {num(row['verified_error_percent'])} | "
+                f"{num(row['holdout'])} +- {num(row['holdout_se'])} | "
+                f"{num(row['holdout_error_percent'])} | {_check_cell(row['holdout_check'])} "
                 f"| {row['verdict']} |")
     return lines + [""]
 
@@ -528,8 +525,8 @@ def _check_cell(check: dict | None) -> str:
     """A held-out check's interval and the se of each of its parts (Lab.holdout_verdicts)."""
     if check is None:
         return "none (no scatter measured)"
-    parts = ", ".join(f"{k} +- {_fmt(v)}" for k, v in check["parts_se"].items())
-    return (f"[{_fmt(check['interval'][0])}, {_fmt(check['interval'][1])}] ({parts}; "
+    parts = ", ".join(f"{k} +- {num(v)}" for k, v in check["parts_se"].items())
+    return (f"[{num(check['interval'][0])}, {num(check['interval'][1])}] ({parts}; "
             f"{check['dof']:.3g} degrees of freedom)")
 
 
@@ -556,17 +553,17 @@ def write_stopped(cal, reason: str, folder: Path) -> Path:
     """The report of a calibration that stopped before its estimate: why, and every run it
     made (each in the store), so a user sees where the target led."""
     folder.mkdir(parents=True, exist_ok=True)
-    load_key, disp_key = cal.lab.load_keys
+    load_key, disp_key = cal.lab.judge.load_keys
     lines = [f"# Calibration of {cal.study.name}: stopped", "", reason, "",
-             f"Target: {_fmt(cal.lab.target.get(load_key))} kN at "
-             f"{_fmt(cal.lab.target.get(disp_key))} mm.",
+             f"Target: {num(cal.lab.judge.target.get(load_key))} kN at "
+             f"{num(cal.lab.judge.target.get(disp_key))} mm.",
              "", "| step | kind | " + " | ".join(PARAMETERS) +
              " | peak load (kN) | displacement (mm) | status | valid | run |",
              "|---:|---|" + "---:|" * len(PARAMETERS) + "---:|---:|---|---|---|"]
     for n, s in enumerate(cal.lab.history):
         r = s.result
-        lines.append(f"| {n} | {s.kind} | " + " | ".join(_fmt(s.x.get(p)) for p in PARAMETERS)
-                     + f" | {_fmt(r.get(load_key))} | {_fmt(r.get(disp_key))} | "
+        lines.append(f"| {n} | {s.kind} | " + " | ".join(num(s.x.get(p)) for p in PARAMETERS)
+                     + f" | {num(r.get(load_key))} | {num(r.get(disp_key))} | "
                      f"{r.get('status', '-')} | {_fraction(r)} | {r.get('run_dir', '-')} |")
     (folder / "report.md").write_text("\n".join(lines) + "\n")
     (folder / "history.json").write_text(json.dumps(
@@ -577,8 +574,6 @@ def write_stopped(cal, reason: str, folder: Path) -> Path:
     return folder / "report.md"
 
 
-def _fmt(v) -> str:
-    return "-" if v is None else f"{v:.4g}"
 
 
 def _fraction(result: dict) -> str:

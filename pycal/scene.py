@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import bending, brazilian, compression, render, tension
+from .declarations import SCENE_KEYS
 from .study import Study, unit_key
 
 
@@ -30,6 +31,19 @@ class Scene:
     # (curve, study) -> True when the run ended at a failure other than the load's drop (a
     # compression specimen that split open); None: the drop is the only one
     failed_early: Callable | None = None
+    # its words: a run's figures at the peak, and an ensemble's (`pycal run`)
+    peak_text: Callable = brazilian.peak_text
+    ensemble_text: Callable = brazilian.ensemble_text
+    # a prediction's curve: the load against the reading its strength stands on
+    abscissa: tuple = ("displacement_mm", "platens' travel (mm)")
+    # (study) -> the displacement a run's curve plot reads and the compliance it adds
+    reading: Callable = lambda study: ("platens", 0.0)
+
+    @property
+    def splitting(self) -> bool:
+        """The splitting test (its declarations' word): the one the physics jump aims, the
+        report's curves and the material an export reads its numerics from."""
+        return SCENE_KEYS[self.name].splitting
 
 
 # included by every scene's deck (tests/test_render.py checks each deck's includes are here)
@@ -46,7 +60,8 @@ BRAZILIAN = Scene(
         "PEAK_LAW", "LOAD_LAW", "BETA_EXPONENT", "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_DIAMETER", "STRIP_BINS", "END_DEPTH_OVER_RMAX",
         "END_HALF_WIDTH_RATIO", "SNAPSHOTS_PER_OUTPUT")},
-    templates=(brazilian.TEMPLATE, "strip.lmp.j2", *SHARED_TEMPLATES))
+    templates=(brazilian.TEMPLATE, "strip.lmp.j2", *SHARED_TEMPLATES),
+    reading=brazilian.reading)
 COMPRESSION = Scene(
     name="compression", deck_name=compression.DECK_NAME, template=compression.TEMPLATE,
     render=compression.render_deck, curve_columns=compression.CURVE_COLUMNS,
@@ -60,7 +75,8 @@ COMPRESSION = Scene(
         "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX", "SPLIT_POISSON",
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT", "GAUGE_DAMAGE_SHARE")},
     templates=(compression.TEMPLATE, *SHARED_TEMPLATES),
-    failed_early=compression.split_open)
+    failed_early=compression.split_open, peak_text=compression.peak_text,
+    ensemble_text=compression.ensemble_text)
 TENSION = Scene(
     name="tension", deck_name=tension.DECK_NAME, template=tension.TEMPLATE,
     render=tension.render_deck, curve_columns=tension.CURVE_COLUMNS,
@@ -73,7 +89,9 @@ TENSION = Scene(
         **{k: getattr(compression, k) for k in (       # its gauges are compression's
             "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX",
             "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT")}},
-    templates=(tension.TEMPLATE, *SHARED_TEMPLATES))
+    templates=(tension.TEMPLATE, *SHARED_TEMPLATES), peak_text=tension.peak_text,
+    ensemble_text=tension.ensemble_text,
+    abscissa=("displacement_mm", "grips' opening (mm)"))
 BENDING = Scene(
     name="bending", deck_name=bending.DECK_NAME, template=bending.TEMPLATE,
     render=bending.render_deck, curve_columns=bending.CURVE_COLUMNS,
@@ -84,7 +102,9 @@ BENDING = Scene(
         "SPAN_OVER_DEPTH", "ROLLER_OVER_DEPTH", "DEFLECTION_LAW",
         "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_DEPTH",
         "GAUGE_HALF_WIDTH_OVER_RMAX", "FACE_DEPTH_OVER_RMAX")},
-    templates=(bending.TEMPLATE, *SHARED_TEMPLATES))
+    templates=(bending.TEMPLATE, *SHARED_TEMPLATES), peak_text=bending.peak_text,
+    ensemble_text=bending.ensemble_text,
+    abscissa=("deflection_mm", "mid-span deflection (mm)"))
 SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION, BENDING)}
 
 

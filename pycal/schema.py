@@ -1,9 +1,10 @@
-"""The study file's JSON Schema and reference page, read off the declarations in study.py.
+"""The study file's JSON Schema and reference page, read off the declarations in declarations.py.
 
 `pycal schema` prints the JSON Schema (draft 2020-12), so an editor's YAML plugin can complete
 and check a study.yaml; `pycal schema --markdown` prints docs/study-file.md. The validation
-that no schema can express stays in study.py (constraints, curve CSVs, a test's scene rules,
-the cross-key rules: radii, strip width, fixed against steps), with its one-line errors.
+that no schema can express stays in study.py and constraints.py (constraints, curve CSVs, a
+test's scene rules, the cross-key rules: radii, strip width, fixed against steps), with its
+one-line errors.
 """
 
 from __future__ import annotations
@@ -11,13 +12,14 @@ from __future__ import annotations
 import dataclasses
 import json
 
-from .study import (
+from .declarations import (
     CURVE_DOCS,
     DISPLACEMENTS,
     NAME_PATTERN,
     PARAMETER_DEFAULTS,
     PARAMETERS,
     REQUIRED_TARGETS,
+    SCENE_KEYS,
     SCENES,
     SECTIONS,
     TARGET_DOCS,
@@ -103,7 +105,7 @@ def target_schema(scene: str) -> dict:
         props[q] = _measured(TARGET_DOCS[q])
         props[unit_key(q, "sd")] = {"type": "number", "minimum": 0,
                                     "description": f"the lab's scatter (sd) of {q}"}
-    if scene == "brazilian":
+    if SCENE_KEYS[scene].splitting:
         props["displacement"] = {"enum": list(DISPLACEMENTS), "default": "specimen",
                                  "description": CURVE_DOCS["displacement"]}
         props["curve"] = {"type": "string", "description": CURVE_DOCS["curve"]}
@@ -206,7 +208,8 @@ def reference_markdown() -> str:
     schema = json_schema()
     head = "| key | type | default | allowed | what it is [unit] |\n|---|---|---|---|---|"
     lines = ["# Study-file reference", "",
-             "Generated from the declarations in `pycal/study.py` by `pycal schema --markdown`;",
+             "Generated from the declarations in `pycal/declarations.py` by "
+             "`pycal schema --markdown`;",
              "`pycal schema` prints the same as a JSON Schema an editor's YAML plugin can use",
              "(for example a `# yaml-language-server: $schema=study.schema.json` first line).",
              "A bad value is one line naming the file, the key and what is wrong, and exit 2.",

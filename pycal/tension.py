@@ -26,6 +26,7 @@ import numpy as np
 
 from .compression import elastic_figures, gauge_context, outline_m
 from .curve import steadiness
+from .figures import cov_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -137,3 +138,20 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
         "specimen_height_mm": height_m * 1e3,
         **assess(curve, crack, free_mm, status, steady["quasi_static"]),
     }
+
+
+def peak_text(result: dict) -> str:
+    """A run's (or an ensemble member's) figures at the peak, as `pycal run` prints them."""
+    return (f"tensile strength {num(result['tensile_strength_MPa'])} MPa at "
+            f"{num(result['peak_displacement_mm'])} mm, E "
+            f"{num(result['youngs_modulus_GPa'])} GPa, crack at y = "
+            f"{num(result['crack_y_mm'])} mm")
+
+
+def ensemble_text(result: dict) -> str:
+    """An ensemble's mean figures, as `pycal run` prints them."""
+    return (f"tensile strength {num(result['tensile_strength_MPa'])} +- "
+            f"{num(result['tensile_strength_se_MPa'])} MPa (se; CoV "
+            f"{cov_text(result['peak_load_cov'])}), E "
+            f"{num(result['youngs_modulus_GPa'])} +- "
+            f"{num(result['youngs_modulus_se_GPa'])} GPa")

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from pycal.calibrate import Calibration
-from pycal.lab import validity_warning
+from pycal.judge import validity_warning
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study

@@ -14,7 +14,7 @@ import yaml
 from pycal import joint
 from pycal.calibrate import Calibration
 from pycal.compliance import fitted_compliance
-from pycal.lab import Step
+from pycal.judge import Step
 from pycal.optimize import RESPONDS, LinearModel, pinning
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
@@ -302,10 +302,10 @@ def test_a_held_out_crosshead_reading_carries_the_fitted_compliance_s_error(tmp_
     cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
     held = {"split.peak_load_kN": 40.0, "split.peak_load_se_kN": 2.0,
             "split.peak_displacement_mm": 0.6, "split.peak_displacement_se_mm": 0.03}
-    assert cal.lab.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.03)
-    cal.lab.compliance_se = 0.001
-    assert cal.lab.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
-    assert cal.lab.combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
+    assert cal.lab.judge.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.03)
+    cal.lab.judge.compliance_se = 0.001
+    assert cal.lab.judge.combined_se(held, "split.peak_displacement_mm") == pytest.approx(0.05)
+    assert cal.lab.judge.combined_se(held, "split.peak_load_kN") == pytest.approx(2.0)
 
 
 def test_the_lab_judges_a_mean_and_stops_on_student_s_t_of_its_combined_se(tmp_path, store):
@@ -315,13 +315,14 @@ def test_the_lab_judges_a_mean_and_stops_on_student_s_t_of_its_combined_se(tmp_p
     The 1.96 se of the stop rule before (0.196 kN) would call both misses."""
     cal = Calibration(load_study(_write(tmp_path, COMPLIANT)), store, progress=False)
     lab = cal.lab
-    assert lab.target["split.peak_load_kN"] == 7.0 and lab.target_se["split.peak_load_kN"] == 0
+    judge = lab.judge
+    assert judge.target["split.peak_load_kN"] == 7.0 and judge.target_se["split.peak_load_kN"] == 0
     for packings, consistent in ((8, True), (100, False)):
         held = {"seeds": list(range(1, packings + 1)), "split.peak_load_kN": 7.22,
                 "split.peak_load_se_kN": 0.1}
-        assert lab.judge(held, "split.peak_load_kN").consistent is consistent, packings
-        bound = lab.bounds(Step("estimate", {}, {**held, **{
-            r: lab.target[r] for r in lab.responses if r != "split.peak_load_kN"}}))
+        assert lab.judge.verdict(held, "split.peak_load_kN").consistent is consistent, packings
+        bound = lab.judge.bounds(Step("estimate", {}, {**held, **{
+            r: lab.judge.target[r] for r in lab.judge.responses if r != "split.peak_load_kN"}}))
         assert (bound["split.peak_load_kN"]["bound"] >= 0.22) is consistent, packings
 
 

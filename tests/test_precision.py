@@ -13,7 +13,8 @@ import pytest
 
 from pycal.calibrate import Calibration
 from pycal.fit import T_MIN, fit_table
-from pycal.lab import BATCH_PACKINGS, Step, errors_percent, half_width_percent
+from pycal.judge import Step, errors_percent, half_width_percent
+from pycal.lab import BATCH_PACKINGS
 from pycal.optimize import Z95
 from pycal.specimen import packing_path
 from pycal.study import load_study
@@ -173,7 +174,7 @@ def test_an_estimate_clearly_misses_past_the_tolerance_and_student_s_t(
     assert lab.study.calibration.tolerance_percent == 2.0
     for sign in (1, -1):
         step = _verified(7.0 + sign * distance_se * se_kN, se_kN, packings)
-        assert lab.clearly_misses(step) is misses
+        assert lab.judge.clearly_misses(step) is misses
 
 
 def _lab_values(members: list[dict], key: str = "peak_load_kN") -> list[float]:
@@ -331,7 +332,7 @@ def test_a_held_out_check_wider_than_the_default_verdict_percent_is_not_known(
     held = Step("holdout", {}, {"status": "ok", "seeds": list(range(101, 109)),
                                 "peak_load_kN": 7.0, "peak_load_se_kN": se,
                                 "peak_displacement_mm": 0.15, "peak_displacement_se_mm": 1e-4})
-    checks = lab.holdout_verdicts(held, {"covariance": None}, None)
+    checks = lab.judge.holdout_verdicts(held, {"covariance": None}, None)
     assert checks["peak_load_kN"]["half_width"] == pytest.approx(half_percent / 100 * 7.0,
                                                                  rel=1e-4)
     assert checks["peak_load_kN"]["verdict"] == word

@@ -54,3 +54,39 @@ def test_run_sweep_and_calibrate_reach_a_scene_only_through_scene_py():
     graph = imports()
     for module in ("run", "sweep", "calibrate", "ensemble", "execution", "joint"):
         assert "compression" not in graph[module], module
+
+
+# a scene's room: its module (deck, laws, reading, validity, words) and scene.py, which holds
+# every room behind the Scene interface; a scene's declarations (what a study of it may say)
+# are declarations.SCENE_KEYS, read by the validation without branching on a name
+ROOMS = {"brazilian", "compression", "tension", "bending", "scene"}
+SCENE_NAMES = {"brazilian", "compression", "tension", "bending"}
+
+
+def _names(node) -> set:
+    if isinstance(node, ast.Constant) and isinstance(node.value, str):
+        return {node.value}
+    if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+        return set().union(set(), *(_names(e) for e in node.elts))
+    return set()
+
+
+def scene_branches(source: str) -> list[int]:
+    """The lines that compare anything with a scene's name (`scene == "bending"`,
+    `t.scene in ("tension", "bending")`): a branch on a scene outside its room."""
+    return [node.lineno for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Compare)
+            and any(_names(side) & SCENE_NAMES for side in (node.left, *node.comparators))]
+
+
+def test_no_module_outside_a_scene_s_room_branches_on_a_scene_s_name():
+    found = {path.stem: scene_branches(path.read_text()) for path in PACKAGE.glob("*.py")
+             if path.stem not in ROOMS}
+    assert {m: lines for m, lines in found.items() if lines} == {}
+
+
+def test_the_branch_finder_finds_constructed_branches():
+    source = ('if study.scene == "bending":\n    pass\n'
+              'ok = scene in ("tension", "bending")\n'
+              'name = "brazilian"\nother = kind == "flat"\n')
+    assert scene_branches(source) == [1, 3]
