@@ -363,17 +363,16 @@ def cmd_calibrate(args) -> int:
                          "report": str(report)})
         print(f"pycal: {exc} (report: {report})", file=sys.stderr)
         return 1
-    report = write_report(cal, summary, folder)
-    summary["report"] = str(report)
+    summary["report"] = str(folder / "report.md")
     summary["calibration_key"] = calibration_key(study)   # what `pycal predict` matches
     # what `pycal export` reloads, and checks against that key
     summary["study"], summary["overrides"] = str(Path(study.path).resolve()), args.overrides
+    plotted = ()
     if study.predictions:
         # after the held-out check, at the estimate: never fitted (predict.py)
-        summary["predictions"] = _predict_into(study, store, summary, folder, args)
-    _add_to_summary_json(folder, {k: summary[k] for k in ("calibration_key", "predictions",
-                                                          "study", "overrides")
-                                  if k in summary})
+        summary["predictions"], plotted = _predictions(study, store, summary, folder, args)
+    # report.md, and summary.json once
+    report = write_report(cal, summary, folder, plotted)
     if args.json:
         _print_json(summary)
     else:
@@ -497,16 +496,25 @@ def _add_to_summary_json(folder: Path, keys: dict) -> None:
                                sort_keys=True, default=str))
 
 
-def _predict_into(study, store, summary: dict, folder: Path, args) -> dict:
-    """Run the study's predictions at the summary's estimate and add their section to the
-    folder's report.md (the callers print their lines)."""
-    from .predict import predictions_markdown, run_predictions
+def _predictions(study, store, summary: dict, folder: Path, args) -> tuple[dict, tuple]:
+    """The study's predictions at the summary's estimate, and the names of those whose curves
+    were plotted into the folder (prediction-NAME.png)."""
+    from .predict import run_predictions
     from .report import plot_prediction
 
     predictions = run_predictions(study, store, summary, workers=args.workers,
                                   scheduler=args.scheduler)
-    plotted = tuple(name for name, p in predictions.items()
-                    if plot_prediction(name, p, folder / f"prediction-{name}.png"))
+    folder.mkdir(parents=True, exist_ok=True)
+    return predictions, tuple(name for name, p in predictions.items()
+                              if plot_prediction(name, p, folder / f"prediction-{name}.png"))
+
+
+def _predict_into(study, store, summary: dict, folder: Path, args) -> dict:
+    """`pycal predict`: the study's predictions at a finished calibration's estimate, their
+    section put into its report.md (the callers print their lines)."""
+    from .predict import predictions_markdown
+
+    predictions, plotted = _predictions(study, store, summary, folder, args)
     report = folder / "report.md"
     text = report.read_text().split("\n## Predictions\n")[0]     # a second predict replaces it
     report.write_text(text.rstrip("\n") + "\n\n" + predictions_markdown(predictions, plotted))

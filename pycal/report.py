@@ -13,6 +13,7 @@ from .ensemble import mean_label, valid_count
 from .figures import num
 from .fit import fit_markdown, plot_fit
 from .optimize import misfit
+from .predict import predictions_markdown
 from .scene import SCENES
 from .specimen import load_packing
 from .study import PARAMETER_UNITS, PARAMETERS, shown_parameters
@@ -294,7 +295,11 @@ def se_against_n(result: dict) -> list[dict]:
             for n in range(1, len(peaks) + 1)]
 
 
-def write_report(cal, summary: dict, folder: Path) -> Path:
+def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
+    """report.md of a finished calibration, and its summary.json and history.json; with the
+    summary's predictions (their curves `plotted` beside it), their section. It writes nothing
+    into `summary`: what it measures itself (the curve match, the objective recomputed) goes
+    into summary.json beside it."""
     folder.mkdir(parents=True, exist_ok=True)
     study = cal.study
     free = study.free()
@@ -304,7 +309,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     best = cal.best()
     if cal.lab.judge.main is None:        # no splitting test: the tests' tables are the report
-        return _write_tests_only(cal, summary, folder, fit, free)
+        return _write_tests_only(cal, summary, folder, fit, free, plotted)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
     load_key, disp_key = cal.lab.judge.load_keys
@@ -317,6 +322,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
     n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
     stopped = summary["stopped_by"]
+    figures = {}       # the report's own measurements, for summary.json
     lines = [f"# Calibration of `{study.name}`", "",
              f"Target: peak load {target['peak_load_kN']:.4g} kN at "
              f"{target['peak_displacement_mm']:.4g} mm; objective "
@@ -427,7 +433,7 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
                                     study.target.curve, study.target.error_displacements_mm)
         cmp_init = curve_comparison(splitting_curve(cal.lab.history[0].result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
-        summary["curve"] = {"initial": cmp_init, "estimate": cmp_best}
+        figures["curve"] = {"initial": cmp_init, "estimate": cmp_best}
         lines += ["## Curve match (the Table 5 analogue)", "",
                   f"Curve R^2: initial {cmp_init.get('curve_r2', float('nan')):.3f}, estimate "
                   f"{cmp_best.get('curve_r2', float('nan')):.3f}.", "",
@@ -460,14 +466,18 @@ def write_report(cal, summary: dict, folder: Path) -> Path:
         lines += [f"| {n} | {s.kind} | {num(s.result.get('peak_load_kN'))} | "
                   f"{s.result.get('invalid_reason')} |" for n, s in invalid]
         lines.append("")
-    return _finish_report(cal, summary, folder, lines)
+    return _finish_report(cal, summary, folder, lines, plotted, figures)
 
 
-def _finish_report(cal, summary: dict, folder: Path, lines: list[str]) -> Path:
-    """report.md, summary.json (with the objective recomputed from the verified means) and
-    history.json."""
+def _finish_report(cal, summary: dict, folder: Path, lines: list[str], plotted: tuple,
+                   figures: dict | None = None) -> Path:
+    """report.md (with the predictions' section when the summary has predictions),
+    summary.json (with the report's `figures` and the objective recomputed from the verified
+    means) and history.json."""
+    if summary.get("predictions"):
+        lines = [*lines, "", predictions_markdown(summary["predictions"], plotted)]
     (folder / "report.md").write_text("\n".join(lines))
-    summary = {**summary, "objective_check": misfit(
+    summary = {**summary, **(figures or {}), "objective_check": misfit(
         {r: cal.best().result[r] for r in cal.lab.judge.responses}, cal.lab.judge.target,
         cal.study.calibration.objective)}
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
@@ -530,7 +540,7 @@ def _check_cell(check: dict | None) -> str:
             f"{check['dof']:.3g} degrees of freedom)")
 
 
-def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:
+def _write_tests_only(cal, summary: dict, folder: Path, fit, free, plotted: tuple) -> Path:
     """The report of a calibration without a splitting test (compression targets alone)."""
     study = cal.study
     lines = [f"# Calibration of `{study.name}`", "",
@@ -546,7 +556,7 @@ def _write_tests_only(cal, summary: dict, folder: Path, fit, free) -> Path:
     lines += ["", *_pinning_lines(summary), *_tests_lines(summary),
               "## Response coefficients", "", fit_markdown(fit, free), "![regression](fit.png)",
               "", "![history](history.png)", ""]
-    return _finish_report(cal, summary, folder, lines)
+    return _finish_report(cal, summary, folder, lines, plotted)
 
 
 def write_stopped(cal, reason: str, folder: Path) -> Path:
