@@ -42,7 +42,7 @@ def main() -> None:
         targets = [f"target.peak_load_kN={load}", f"target.peak_displacement_mm={disp}"]
         store = Store(Path(args.store) / text.replace("/", "_"))
         estimate = Calibration(load_study(C35, targets), store, workers=args.workers,
-                               progress=False).run()["estimate"]
+                               progress=False).run().summary["estimate"]
         cells = []
         for overrides in columns:
             study = load_study(C35, targets + overrides).with_microparameters(**estimate)

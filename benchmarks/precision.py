@@ -62,7 +62,7 @@ def main() -> None:
                      *PACKINGS[packings]]
         cal = Calibration(load_study(C35, overrides), store, workers=args.workers,
                           progress=False)
-        s = cal.run()
+        s = cal.run().summary
         v, h = s["verified"], s["holdout"]
         p, hw = s["packings"], s["half_width_percent"]
         print(f"| {design} | {sweep} | {packings} ({p['verified']} / {p['holdout']}) | "

@@ -80,7 +80,7 @@ def main() -> None:
                                if s.result.get("run_dir"))
             continue
         try:
-            s = cal.run()
+            s = cal.run().summary
             stopped, code = "", 0 if s["converged"] else 1
         except RuntimeError as exc:     # CalibrationStopped: pycal calibrate exits 1
             s, stopped, code = None, str(exc), 1

@@ -47,7 +47,7 @@ def main() -> None:
     for name, path in studies.items():
         start = time.perf_counter()
         cal = Calibration(load_study(path), store, workers=args.workers, progress=False)
-        s = cal.run()
+        s = cal.run().summary
         print(f"\n## {name} ({s['runs']} runs started, {time.perf_counter() - start:.0f} s)\n")
         print("| parameter | truth | estimate | 95 % interval | identified | holds the truth |")
         print("|---|---:|---:|---|---|---|")

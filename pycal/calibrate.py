@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +41,7 @@ from . import jump as jump_rules
 from .compliance import compliance_summary
 from .ensemble import LAB_FLOOR
 from .fit import fit_table, stiffness_target
-from .judge import Step
+from .judge import Judge, Step
 from .lab import Lab
 from .optimize import LinearModel, misfit, pinning, solve
 from .scene import se_key
@@ -48,6 +50,20 @@ from .study import PARAMETERS, Study, StudyError
 from .sweep import DESIGN_OFFSETS, check_design, design, member_rows, table_rows, usable_rows
 
 TRUST_RADIUS = 1.0        # secant steps: at most one sweep step from the best point
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a calibration leaves for its report: the study, its judge (the targets, the
+    splitting test), every step it measured, the sweeps' fits, the best step and the summary
+    (both None when it stopped before its estimate), and the folder its runs are kept in."""
+    study: Study
+    judge: Judge
+    history: list
+    fits: list
+    best: Step | None
+    summary: dict | None
+    store_root: Path
 
 
 class CalibrationStopped(RuntimeError):
@@ -213,11 +229,17 @@ class Calibration:
         """The verified run closest to the target, as `run` chose it."""
         return self._best
 
-    def run(self, iterations: int | None = None) -> dict:
-        """The whole calibration: its phases in turn, then the summary (calibrate --json)."""
+    def run(self, iterations: int | None = None) -> Outcome:
+        """The whole calibration: its phases in turn, then its outcome (the summary:
+        calibrate --json)."""
         start = time.perf_counter()
         iterations = self.study.calibration.iterations if iterations is None else iterations
-        return self._run(iterations, start)
+        return self.outcome(self._run(iterations, start))
+
+    def outcome(self, summary: dict | None = None) -> Outcome:
+        """The record the report reads (`summary` None: a calibration that stopped)."""
+        return Outcome(self.study, self.lab.judge, self.lab.history, self.fits, self._best,
+                       summary, self.store.root)
 
     def _run(self, iterations: int, start: float) -> dict:
         """One pass of the phases on `self.lab`."""

@@ -354,15 +354,16 @@ def cmd_calibrate(args) -> int:
         key = state_hash({"calibration": key, "iterations": args.iterations})
     folder = store.root / "calibrations" / f"{study.name}-{key[:10]}"
     try:
-        summary = cal.run(args.iterations)
+        outcome = cal.run(args.iterations)
     except CalibrationStopped as exc:
         # a valid study whose target this model cannot reach: exit 1, what was run kept
-        report = write_stopped(cal, str(exc), folder)
+        report = write_stopped(cal.outcome(), str(exc), folder)
         if args.json:
             _print_json({"converged": False, "stopped": str(exc), "runs": cal.lab.runs,
                          "report": str(report)})
         print(f"pycal: {exc} (report: {report})", file=sys.stderr)
         return 1
+    summary = outcome.summary
     summary["report"] = str(folder / "report.md")
     summary["calibration_key"] = calibration_key(study)   # what `pycal predict` matches
     # what `pycal export` reloads, and checks against that key
@@ -372,7 +373,7 @@ def cmd_calibrate(args) -> int:
         # after the held-out check, at the estimate: never fitted (predict.py)
         summary["predictions"], plotted = _predictions(study, store, summary, folder, args)
     # report.md, and summary.json once
-    report = write_report(cal, summary, folder, plotted)
+    report = write_report(outcome, folder, plotted)
     if args.json:
         _print_json(summary)
     else:

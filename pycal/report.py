@@ -87,15 +87,15 @@ def curve_comparison(curve: np.ndarray, target_curve: tuple, at_mm: tuple) -> di
     return {"curve_r2": r2, "relative_error_percent": errors}
 
 
-def _plot_curves(cal, path: Path) -> None:
+def _plot_curves(out, path: Path) -> None:
     """All curves (left) and the same zoomed on the target (right); the best run bold."""
     plt = _plt()
-    t = cal.lab.judge.main[1].target
-    which, compliance = reading(cal.lab.judge.main[1])
-    best = cal.best()
+    t = out.judge.main[1].target
+    which, compliance = reading(out.judge.main[1])
+    best = out.best
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
     for ax in axes:
-        for n, step in enumerate(cal.lab.history):
+        for n, step in enumerate(out.history):
             c = splitting_curve(step.result.get("run_dir"), which, compliance)
             if not len(c):
                 continue
@@ -120,17 +120,17 @@ def _plot_curves(cal, path: Path) -> None:
     plt.close(fig)
 
 
-def _plot_history(cal, path: Path) -> None:
+def _plot_history(out, path: Path) -> None:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
-    n = np.arange(len(cal.lab.history))
+    n = np.arange(len(out.history))
     labels = {"peak_load_kN": "peak load", "peak_displacement_mm": "displacement at peak"}
-    for r in cal.lab.judge.responses:
-        errors = [s.errors.get(r) for s in cal.lab.history]
+    for r in out.judge.responses:
+        errors = [s.errors.get(r) for s in out.history]
         ax.semilogy(n, [np.nan if e is None else max(e, 1e-3) for e in errors], "o-",
                     label=labels.get(r, r))
-    ax.axhline(cal.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
-    ax.set_xticks(n, [s.kind for s in cal.lab.history], rotation=45, fontsize=7)
+    ax.axhline(out.study.calibration.tolerance_percent, color="k", ls=":", label="tolerance")
+    ax.set_xticks(n, [s.kind for s in out.history], rotation=45, fontsize=7)
     ax.set_ylabel("error against target (%)")
     _finish(plt, fig, ax, path)
 
@@ -295,30 +295,31 @@ def se_against_n(result: dict) -> list[dict]:
             for n in range(1, len(peaks) + 1)]
 
 
-def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
+def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
     """report.md of a finished calibration, and its summary.json and history.json; with the
     summary's predictions (their curves `plotted` beside it), their section. It writes nothing
     into `summary`: what it measures itself (the curve match, the objective recomputed) goes
-    into summary.json beside it."""
+    into summary.json beside it. `out`: the calibration's outcome (calibrate.Outcome)."""
     folder.mkdir(parents=True, exist_ok=True)
-    study = cal.study
+    summary = out.summary
+    study = out.study
     free = study.free()
-    _plot_history(cal, folder / "history.png")
-    centre, steps, fit, rows, members = cal.fits[0]
+    _plot_history(out, folder / "history.png")
+    centre, steps, fit, rows, members = out.fits[0]
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
-    best = cal.best()
-    if cal.lab.judge.main is None:        # no splitting test: the tests' tables are the report
-        return _write_tests_only(cal, summary, folder, fit, free, plotted)
+    best = out.best
+    if out.judge.main is None:        # no splitting test: the tests' tables are the report
+        return _write_tests_only(out, summary, folder, fit, free, plotted)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
-    load_key, disp_key = cal.lab.judge.load_keys
-    target = {"peak_load_kN": cal.lab.judge.target[load_key],
-              "peak_displacement_mm": cal.lab.judge.target[disp_key]}
-    main_result = best.result["tests"][cal.lab.judge.jump_test] if study.tests else best.result
-    _plot_curves(cal, folder / "curves.png")
-    cracks = plot_cracks(cal.lab.judge.main[1], main_result["run_dir"], folder / "cracks.png",
-                         cal.store.root)
+    load_key, disp_key = out.judge.load_keys
+    target = {"peak_load_kN": out.judge.target[load_key],
+              "peak_displacement_mm": out.judge.target[disp_key]}
+    main_result = best.result["tests"][out.judge.jump_test] if study.tests else best.result
+    _plot_curves(out, folder / "curves.png")
+    cracks = plot_cracks(out.judge.main[1], main_result["run_dir"], folder / "cracks.png",
+                         out.store_root)
     n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
     stopped = summary["stopped_by"]
@@ -342,7 +343,7 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
              f"wider than {study.calibration.verdict_percent:g} % of the target "
              "(calibration.verdict_percent).", "",
              *(f"- {name}: {_check_cell(hold['checks'].get(key))}" for name, key in
-               zip(("load", "displacement"), cal.lab.judge.load_keys, strict=True)), "",
+               zip(("load", "displacement"), out.judge.load_keys, strict=True)), "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
              f"load error {summary['error_percent']['load']:.2f} %, displacement error "
              f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
@@ -392,7 +393,7 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
               f"| error (%) | {summary['error_percent']['load']:.2f} | "
               f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
-        _plot_band(main_result, target, cal.lab.judge.main[1], folder / "band.png")
+        _plot_band(main_result, target, out.judge.main[1], folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
                   "Each packing's curve (grey), the mean and +- 1 sd:", "",
                   "![band](band.png)", "",
@@ -407,8 +408,8 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
         lines += [f"| {r['n']} | {r['running_mean_kN']:.4g} | {r['se_kN']:.3g} | "
                   f"{r['se_percent']:.1f} |" for r in se_against_n(main_result)]
         lines.append("")
-    jump_runs = sum(1 for s in cal.lab.history if s.kind == "jump")
-    first = cal.lab.history[0].result
+    jump_runs = sum(1 for s in out.history if s.kind == "jump")
+    first = out.history[0].result
     lines += ["## The physics jump", "",
               f"The run at X0 peaked at {first['peak_load_kN']:.4g} kN, "
               f"{first['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
@@ -417,7 +418,7 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
               f"sweep centre above, its best run, in {jump_runs} run(s):", "",
               "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
               "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for n, s in enumerate(cal.lab.history):
+    for n, s in enumerate(out.history):
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
                      f"{s.x['tau_c']:.4g} | {num(s.result.get('peak_load_kN'))} | "
                      f"{num(s.result.get('peak_displacement_mm'))} | "
@@ -431,7 +432,7 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
         how = reading(study)
         cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
-        cmp_init = curve_comparison(splitting_curve(cal.lab.history[0].result["run_dir"], *how),
+        cmp_init = curve_comparison(splitting_curve(out.history[0].result["run_dir"], *how),
                                     study.target.curve, study.target.error_displacements_mm)
         figures["curve"] = {"initial": cmp_init, "estimate": cmp_best}
         lines += ["## Curve match (the Table 5 analogue)", "",
@@ -451,7 +452,7 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
     lines += ["## Crack map of the verified run", "",
               f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
               f"their breaking sum), {cracks['shear']} in shear, by the end of the run (the "
-              f"load {cal.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
+              f"load {out.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
               "", "![cracks](cracks.png)", "",
               f"Verified run folder: `{main_result['run_dir']}`", ""]
     for note in summary.get("notes", []):
@@ -459,17 +460,17 @@ def write_report(cal, summary: dict, folder: Path, plotted: tuple = ()) -> Path:
     if summary.get("left_out_not_quasi_static"):
         lines += [f"{summary['left_out_not_quasi_static']} sweep point(s) were not quasi-static "
                   "and were left out of the fits.", ""]
-    invalid = [(n, s) for n, s in enumerate(cal.lab.history) if s.result.get("valid") is False]
+    invalid = [(n, s) for n, s in enumerate(out.history) if s.result.get("valid") is False]
     if invalid:
         lines += ["## Runs that were not valid tests", "",
                   "| run | kind | peak load (kN) | why |", "|---:|---|---:|---|"]
         lines += [f"| {n} | {s.kind} | {num(s.result.get('peak_load_kN'))} | "
                   f"{s.result.get('invalid_reason')} |" for n, s in invalid]
         lines.append("")
-    return _finish_report(cal, summary, folder, lines, plotted, figures)
+    return _finish_report(out, summary, folder, lines, plotted, figures)
 
 
-def _finish_report(cal, summary: dict, folder: Path, lines: list[str], plotted: tuple,
+def _finish_report(out, summary: dict, folder: Path, lines: list[str], plotted: tuple,
                    figures: dict | None = None) -> Path:
     """report.md (with the predictions' section when the summary has predictions),
     summary.json (with the report's `figures` and the objective recomputed from the verified
@@ -478,8 +479,8 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str], plotted: 
         lines = [*lines, "", predictions_markdown(summary["predictions"], plotted)]
     (folder / "report.md").write_text("\n".join(lines))
     summary = {**summary, **(figures or {}), "objective_check": misfit(
-        {r: cal.best().result[r] for r in cal.lab.judge.responses}, cal.lab.judge.target,
-        cal.study.calibration.objective)}
+        {r: out.best.result[r] for r in out.judge.responses}, out.judge.target,
+        out.study.calibration.objective)}
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True,
                                                     default=str))
     with open(folder / "history.json", "w") as fh:
@@ -487,7 +488,7 @@ def _finish_report(cal, summary: dict, folder: Path, lines: list[str], plotted: 
                     "result": {k: s.result.get(k) for k in ("status", "peak_load_kN",
                                                              "peak_displacement_mm",
                                                              "valid_fraction", "run_dir")}}
-                   for s in cal.lab.history], fh, indent=2)
+                   for s in out.history], fh, indent=2)
     return folder / "report.md"
 
 
@@ -540,9 +541,9 @@ def _check_cell(check: dict | None) -> str:
             f"{check['dof']:.3g} degrees of freedom)")
 
 
-def _write_tests_only(cal, summary: dict, folder: Path, fit, free, plotted: tuple) -> Path:
+def _write_tests_only(out, summary: dict, folder: Path, fit, free, plotted: tuple) -> Path:
     """The report of a calibration without a splitting test (compression targets alone)."""
-    study = cal.study
+    study = out.study
     lines = [f"# Calibration of `{study.name}`", "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'} after "
              f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
@@ -556,21 +557,21 @@ def _write_tests_only(cal, summary: dict, folder: Path, fit, free, plotted: tupl
     lines += ["", *_pinning_lines(summary), *_tests_lines(summary),
               "## Response coefficients", "", fit_markdown(fit, free), "![regression](fit.png)",
               "", "![history](history.png)", ""]
-    return _finish_report(cal, summary, folder, lines, plotted)
+    return _finish_report(out, summary, folder, lines, plotted)
 
 
-def write_stopped(cal, reason: str, folder: Path) -> Path:
+def write_stopped(out, reason: str, folder: Path) -> Path:
     """The report of a calibration that stopped before its estimate: why, and every run it
     made (each in the store), so a user sees where the target led."""
     folder.mkdir(parents=True, exist_ok=True)
-    load_key, disp_key = cal.lab.judge.load_keys
-    lines = [f"# Calibration of {cal.study.name}: stopped", "", reason, "",
-             f"Target: {num(cal.lab.judge.target.get(load_key))} kN at "
-             f"{num(cal.lab.judge.target.get(disp_key))} mm.",
+    load_key, disp_key = out.judge.load_keys
+    lines = [f"# Calibration of {out.study.name}: stopped", "", reason, "",
+             f"Target: {num(out.judge.target.get(load_key))} kN at "
+             f"{num(out.judge.target.get(disp_key))} mm.",
              "", "| step | kind | " + " | ".join(PARAMETERS) +
              " | peak load (kN) | displacement (mm) | status | valid | run |",
              "|---:|---|" + "---:|" * len(PARAMETERS) + "---:|---:|---|---|---|"]
-    for n, s in enumerate(cal.lab.history):
+    for n, s in enumerate(out.history):
         r = s.result
         lines.append(f"| {n} | {s.kind} | " + " | ".join(num(s.x.get(p)) for p in PARAMETERS)
                      + f" | {num(r.get(load_key))} | {num(r.get(disp_key))} | "
@@ -580,7 +581,7 @@ def write_stopped(cal, reason: str, folder: Path) -> Path:
         {"stopped": reason, "history": [{"kind": s.kind, "x": s.x, "errors": s.errors,
                                          "run_dir": s.result.get("run_dir"),
                                          "status": s.result.get("status")}
-                                        for s in cal.lab.history]}, indent=2, default=str))
+                                        for s in out.history]}, indent=2, default=str))
     return folder / "report.md"
 
 

@@ -64,7 +64,7 @@ def test_twin_experiment_recovers_the_target(tmp_path, store):
     # (the joint twins in tests/test_joint.py and the C35 battery sweep all four)
     target = _single_truth(store)
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0})
-    summary = Calibration(load_study(path), store, workers=2, progress=False).run()
+    summary = Calibration(load_study(path), store, workers=2, progress=False).run().summary
     # the verified run, read from its own folder, against the truth's peak: within the
     # study's 2 %
     verified = json.loads((Path(summary["best_run_dir"]) / "result.json").read_text())
@@ -88,7 +88,7 @@ def test_an_iteration_improves_on_the_first_estimate(tmp_path, store):
     path = _twin_study(tmp_path, target, {"E_c": 2.0, "sigma_c": 20.0}, name="iterate",
                        calibration={"tolerance_percent": 0.2, "iterations": 4})
     cal = Calibration(load_study(path), store, workers=2, progress=False)
-    summary = cal.run()
+    summary = cal.run().summary
     estimate = next(s for s in cal.lab.history if s.kind == "estimate")
     first = max(_error_percent(estimate.result, target).values())
     later = [s for s in cal.lab.history if s.kind in ("secant", "resweep")]
@@ -287,7 +287,7 @@ def test_local_slopes_measure_the_intervals_round_the_estimate(tmp_path, store):
     raw["calibration"]["local_slopes_step"] = 0.75
     path = write_study(tmp_path, raw, "local")
     cal = Calibration(load_study(path), store, workers=2, progress=False)
-    summary = cal.run()
+    summary = cal.run().summary
     first_centre, first_steps = cal.fits[0][0], cal.fits[0][1]
     last_centre, last_steps = cal.fits[-1][0], cal.fits[-1][1]
     assert len(cal.fits) == 2
@@ -479,7 +479,7 @@ def test_the_hold_out_decides_nothing(tmp_path):
     store = Store(tmp_path / "runs")
     path = _tiny_quick(tmp_path, "held")
     cal = Calibration(load_study(path), store, workers=2, progress=False)
-    first = cal.run()
+    first = cal.run().summary
     held = first["holdout"]
     assert cal.lab.history[-1].kind == "holdout"
     for step in cal.lab.history[:-1]:
@@ -490,7 +490,7 @@ def test_the_hold_out_decides_nothing(tmp_path):
     changed = json.loads(held_files[0].read_text())
     changed["peak_load_kN"] *= 0.5
     held_files[0].write_text(json.dumps(changed))
-    again = Calibration(load_study(path), store, workers=2, progress=False).run()
+    again = Calibration(load_study(path), store, workers=2, progress=False).run().summary
     assert again["runs"] == 0
     for key in ("estimate", "interval", "covariance", "error_percent", "iterations", "jump",
                 "converged", "pinning"):

@@ -189,7 +189,7 @@ def twins(tmp_path_factory, store):
     # the suite's twins: the cheap design and the rectangle at 40 transit times (pycal/twin.py);
     # benchmarks/twins.py runs the full ones (docs/limits.md has both)
     paths = small_twins(tmp_path_factory.mktemp("twins"), store, workers=2, suite=True)
-    return {name: Calibration(load_study(p), store, workers=2, progress=False).run()
+    return {name: Calibration(load_study(p), store, workers=2, progress=False).run().summary
             for name, p in paths.items()}
 
 

@@ -187,3 +187,35 @@ def test_the_quick_study_is_an_ensemble_twin_whose_intervals_hold_its_truth(quic
     ratio = stiff["slopes"]["E_c"] * out["estimate"]["E_c"] / stiff["target_kN_per_mm"]
     assert abs(ratio - 1) < 0.03 and stiff["identified"]["E_c"], ratio
     assert min(stiff["singular_values"]) > min(out["singular_values"])
+
+
+TUTORIAL = ROOT / "docs" / "tutorial.md"
+
+
+def _run_block(page: Path, command: str) -> str:
+    """The printed lines of the console or plain block whose first command is `command`."""
+    m = re.search(r"```(?:console)?\n\$ " + re.escape(command) + r"\n(.*?)```", page.read_text(),
+                  re.S)
+    assert m, (page.name, command)
+    return m.group(1)
+
+
+def test_the_readme_shows_the_demo_the_tutorial_explains():
+    """The headline run is printed in two places: the README's demo block is the tutorial's,
+    line for line."""
+    assert _run_block(ROOT / "README.md", "make demo") == _run_block(TUTORIAL, "make demo")
+
+
+def test_the_readme_s_tension_predictions_are_the_tutorial_s_runs_rounded():
+    """The README's direct tension figures (c35-joint's, then c35-weakest's) are the
+    predictions the tutorial's runs printed, rounded to two decimals."""
+    shown = re.findall(r"predicts direct\s+tension at (\d+\.\d+) \+- (\d+\.\d+) MPa",
+                       (ROOT / "README.md").read_text())
+    printed = []
+    for command in ("/usr/bin/time -p pycal calibrate decks/c35-joint --workers 2",
+                    "pycal calibrate decks/c35-weakest --workers 2"):
+        line = next(x for x in _run_block(TUTORIAL, command).splitlines()
+                    if x.startswith("predicted direct_tension"))
+        mean, se = re.search(r"\): (\d+\.\d+) \+- (\d+\.\d+);", line).groups()
+        printed.append((f"{float(mean):.2f}", f"{float(se):.2f}"))
+    assert shown == printed
