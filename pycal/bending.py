@@ -25,7 +25,7 @@ import numpy as np
 
 from .compression import outline_m
 from .curve import steadiness
-from .figures import cov_text, num
+from .figures import cov_text, mean_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -200,6 +200,5 @@ def peak_text(result: dict) -> str:
 
 def ensemble_text(result: dict) -> str:
     """An ensemble's mean figures, as `pycal run` prints them."""
-    return (f"flexural strength {num(result['flexural_strength_MPa'])} +- "
-            f"{num(result['flexural_strength_se_MPa'])} MPa (se; CoV "
+    return (f"flexural strength {mean_text(result, 'flexural_strength_MPa', 'MPa')} (se; CoV "
             f"{cov_text(result['peak_load_cov'])})")

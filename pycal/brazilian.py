@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .curve import steadiness
-from .figures import cov_text, num
+from .figures import cov_text, mean_text
 from .render import DECK_NAME, render_deck  # noqa: F401 - the scene's deck, for scene.py
 from .specimen import Packing
 from .study import Study
@@ -152,7 +152,6 @@ def peak_text(result: dict) -> str:
 
 def ensemble_text(result: dict) -> str:
     """An ensemble's mean figures, as `pycal run` prints them."""
-    return (f"peak {num(result['peak_load_kN'])} +- {num(result['peak_load_se_kN'])} kN "
+    return (f"peak {mean_text(result, 'peak_load_kN', 'kN')} "
             f"(se; CoV {cov_text(result['peak_load_cov'])}) at "
-            f"{num(result['peak_displacement_mm'])} +- "
-            f"{num(result['peak_displacement_se_mm'])} mm")
+            f"{mean_text(result, 'peak_displacement_mm', 'mm')}")

@@ -602,6 +602,15 @@ def _positive_arg(text: str) -> float:
     return value
 
 
+def _add_calibration_folder(p, what: str) -> None:
+    """The arguments of a command that reads a finished calibration: its folder, the output
+    folder and --force."""
+    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
+    p.add_argument("-o", "--output", required=True, help=f"folder to write {what} into")
+    p.add_argument("--force", action="store_true",
+                   help="use a calibration that did not converge (the files say so)")
+
+
 def _add_scheduler(p) -> None:
     p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S",
@@ -663,15 +672,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_init)
     p = sub.add_parser("export", help="write a calibration's material as LAMMPS input to "
                                       "include in your own deck")
-    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
-    p.add_argument("-o", "--output", required=True, help="folder to write material.lmp into")
-    p.add_argument("--force", action="store_true",
-                   help="export a calibration that did not converge (the files say so)")
+    _add_calibration_folder(p, "material.lmp")
     p.set_defaults(func=cmd_export)
     p = sub.add_parser("specimen", help="build a bonded packing of your outline at a "
                                         "calibration's radii, porosity and bonds")
-    p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
-    p.add_argument("-o", "--output", required=True, help="folder to write the files into")
+    _add_calibration_folder(p, "the files")
     shape = p.add_mutually_exclusive_group(required=True)
     shape.add_argument("--disc", type=_positive_arg, metavar="D_MM", help="a disc of diameter D")
     shape.add_argument("--rectangle", type=_positive_arg, nargs=2, metavar=("W_MM", "H_MM"),
@@ -683,8 +688,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--thickness-mm", type=_positive_arg, default=None,
                    help="the specimen's thickness (default: the calibration's)")
     p.add_argument("--seed", type=_count_arg(1), default=1, help="the packing's seed")
-    p.add_argument("--force", action="store_true",
-                   help="use a calibration that did not converge (the files say so)")
     p.set_defaults(func=cmd_specimen)
     p = sub.add_parser("check", help="validate a study as calibrate will, and print the runs "
                                      "it plans and the time they should take here")

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .curve import steadiness
-from .figures import cov_text, num
+from .figures import cov_text, mean_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -322,9 +322,7 @@ def peak_text(result: dict) -> str:
 
 def ensemble_text(result: dict) -> str:
     """An ensemble's mean figures, as `pycal run` prints them."""
-    return (f"UCS {num(result['peak_stress_MPa'])} +- "
-            f"{num(result['peak_stress_se_MPa'])} MPa (se; CoV "
+    return (f"UCS {mean_text(result, 'peak_stress_MPa', 'MPa')} (se; CoV "
             f"{cov_text(result['peak_load_cov'])}), E "
-            f"{num(result['youngs_modulus_GPa'])} +- "
-            f"{num(result['youngs_modulus_se_GPa'])} GPa, Poisson's ratio "
-            f"{num(result['poisson_ratio'])} +- {num(result['poisson_ratio_se'])}")
+            f"{mean_text(result, 'youngs_modulus_GPa', 'GPa')}, Poisson's ratio "
+            f"{mean_text(result, 'poisson_ratio')}")

@@ -26,7 +26,7 @@ import numpy as np
 
 from .compression import elastic_figures, gauge_context, outline_m
 from .curve import steadiness
-from .figures import cov_text, num
+from .figures import cov_text, mean_text, num
 from .render import scene_context, write_scene_deck
 from .specimen import Packing
 from .study import Study
@@ -150,8 +150,6 @@ def peak_text(result: dict) -> str:
 
 def ensemble_text(result: dict) -> str:
     """An ensemble's mean figures, as `pycal run` prints them."""
-    return (f"tensile strength {num(result['tensile_strength_MPa'])} +- "
-            f"{num(result['tensile_strength_se_MPa'])} MPa (se; CoV "
+    return (f"tensile strength {mean_text(result, 'tensile_strength_MPa', 'MPa')} (se; CoV "
             f"{cov_text(result['peak_load_cov'])}), E "
-            f"{num(result['youngs_modulus_GPa'])} +- "
-            f"{num(result['youngs_modulus_se_GPa'])} GPa")
+            f"{mean_text(result, 'youngs_modulus_GPa', 'GPa')}")
