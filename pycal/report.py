@@ -299,59 +299,79 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
     """report.md of a finished calibration, and its summary.json and history.json; with the
     summary's predictions (their curves `plotted` beside it), their section. It writes nothing
     into `summary`: what it measures itself (the curve match, the objective recomputed) goes
-    into summary.json beside it. `out`: the calibration's outcome (calibrate.Outcome)."""
+    into summary.json beside it. `out`: the calibration's outcome (calibrate.Outcome). One
+    function per section below."""
     folder.mkdir(parents=True, exist_ok=True)
-    summary = out.summary
-    study = out.study
+    summary, study = out.summary, out.study
     free = study.free()
     _plot_history(out, folder / "history.png")
     centre, steps, fit, rows, members = out.fits[0]
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
-    best = out.best
     if out.judge.main is None:        # no splitting test: the tests' tables are the report
         return _write_tests_only(out, summary, folder, fit, free, plotted)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
-    load_key, disp_key = out.judge.load_keys
-    target = {"peak_load_kN": out.judge.target[load_key],
-              "peak_displacement_mm": out.judge.target[disp_key]}
-    main_result = best.result["tests"][out.judge.jump_test] if study.tests else best.result
+    main_result = out.best.result["tests"][out.judge.jump_test] if study.tests else out.best.result
     _plot_curves(out, folder / "curves.png")
     cracks = plot_cracks(out.judge.main[1], main_result["run_dir"], folder / "cracks.png",
                          out.store_root)
+    figures = {}       # the report's own measurements, for summary.json
+    lines = [*_result_lines(out, main_result), *_estimate_lines(summary),
+             *_verified_lines(out, main_result, folder), *_jump_lines(out),
+             *_fit_lines(fit, free), *_curve_match_lines(out, main_result, figures),
+             *_cracks_lines(out, main_result, cracks), *_notes_lines(out)]
+    return _finish_report(out, summary, folder, lines, plotted, figures)
+
+
+def _target_of(out) -> dict:
+    """The splitting test's load and displacement targets, under the report's names."""
+    load_key, disp_key = out.judge.load_keys
+    return {"peak_load_kN": out.judge.target[load_key],
+            "peak_displacement_mm": out.judge.target[disp_key]}
+
+
+def _result_lines(out, main_result: dict) -> list[str]:
+    """The title, the target, the held-out check and the result."""
+    study, summary, best = out.study, out.summary, out.best
+    load_key, disp_key = out.judge.load_keys
+    target = _target_of(out)
     n = len(main_result.get("seeds") or [1])        # the verification's own packings
     hold = summary["holdout"]
     stopped = summary["stopped_by"]
-    figures = {}       # the report's own measurements, for summary.json
-    lines = [f"# Calibration of `{study.name}`", "",
-             f"Target: peak load {target['peak_load_kN']:.4g} kN at "
-             f"{target['peak_displacement_mm']:.4g} mm; objective "
-             f"`{study.calibration.objective}`; tolerance "
-             f"{study.calibration.tolerance_percent} %; ensemble of {n} packing(s) (seeds "
-             f"{', '.join(map(str, best.result.get('seeds') or []))}).", "",
-             f"**Held out** (seeds {', '.join(map(str, hold['seeds'] or []))}, never used in "
-             f"the calibration): {num(hold['peak_load_kN'])} +- "
-             f"{num(hold['peak_load_se_kN'])} kN at {num(hold['peak_displacement_mm'])} +- "
-             f"{num(hold['peak_displacement_se_mm'])} mm, errors "
-             f"{hold['error_percent']['load']:.1f} % (load) and "
-             f"{hold['error_percent']['displacement']:.1f} % (displacement): "
-             f"**{hold['verdict']}**. The held-out check is a prediction of the fitted tests on "
-             "packings the calibration never saw and decided nothing by: its 95 % interval of "
-             "the mean (Student's t on the Welch degrees of freedom of its parts) carries their "
-             "scatter and the estimate's covariance through the fitted slopes; not known: "
-             f"wider than {study.calibration.verdict_percent:g} % of the target "
-             "(calibration.verdict_percent).", "",
-             *(f"- {name}: {_check_cell(hold['checks'].get(key))}" for name, key in
-               zip(("load", "displacement"), out.judge.load_keys, strict=True)), "",
-             f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
-             f"load error {summary['error_percent']['load']:.2f} %, displacement error "
-             f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
-             f"bound held: load by the {stopped[load_key]}, displacement "
-             f"by the {stopped[disp_key]}), after "
-             f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
-             f"({summary['wall_s']:.0f} s wall).", "",
-             "## Estimate (the Table 4 analogue)", "",
+    return [f"# Calibration of `{study.name}`", "",
+            f"Target: peak load {target['peak_load_kN']:.4g} kN at "
+            f"{target['peak_displacement_mm']:.4g} mm; objective "
+            f"`{study.calibration.objective}`; tolerance "
+            f"{study.calibration.tolerance_percent} %; ensemble of {n} packing(s) (seeds "
+            f"{', '.join(map(str, best.result.get('seeds') or []))}).", "",
+            f"**Held out** (seeds {', '.join(map(str, hold['seeds'] or []))}, never used in "
+            f"the calibration): {num(hold['peak_load_kN'])} +- "
+            f"{num(hold['peak_load_se_kN'])} kN at {num(hold['peak_displacement_mm'])} +- "
+            f"{num(hold['peak_displacement_se_mm'])} mm, errors "
+            f"{hold['error_percent']['load']:.1f} % (load) and "
+            f"{hold['error_percent']['displacement']:.1f} % (displacement): "
+            f"**{hold['verdict']}**. The held-out check is a prediction of the fitted tests on "
+            "packings the calibration never saw and decided nothing by: its 95 % interval of "
+            "the mean (Student's t on the Welch degrees of freedom of its parts) carries their "
+            "scatter and the estimate's covariance through the fitted slopes; not known: "
+            f"wider than {study.calibration.verdict_percent:g} % of the target "
+            "(calibration.verdict_percent).", "",
+            *(f"- {name}: {_check_cell(hold['checks'].get(key))}" for name, key in
+              zip(("load", "displacement"), out.judge.load_keys, strict=True)), "",
+            f"**Result:** {'converged' if summary['converged'] else 'NOT converged'}: "
+            f"load error {summary['error_percent']['load']:.2f} %, displacement error "
+            f"{summary['error_percent']['displacement']:.2f} % (of the {n}-packing mean; "
+            f"bound held: load by the {stopped[load_key]}, displacement "
+            f"by the {stopped[disp_key]}), after "
+            f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
+            f"({summary['wall_s']:.0f} s wall).", ""]
+
+
+def _estimate_lines(summary: dict) -> list[str]:
+    """The estimate (the Table 4 analogue), what the data pins, the compliance, the tests'
+    table and the stiffness a third target would add."""
+    lines = ["## Estimate (the Table 4 analogue)", "",
              "| parameter | unit | initial X0 | after jump | estimate | 95 % interval |",
              "|---|---|---:|---:|---:|---|"]
     for p in shown_parameters(summary["estimate"], summary["interval"]):
@@ -383,15 +403,22 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
                   "unit): singular values "
                   + ", ".join(f"{v:.3g}" for v in ws["singular_values"])
                   + f"; identified: {', '.join(pinned) or 'none'}.", ""]
+    return lines
+
+
+def _verified_lines(out, main_result: dict, folder: Path) -> list[str]:
+    """The verified ensemble against the target, and each packing of it (its band)."""
+    summary, target = out.summary, _target_of(out)
+    n = len(main_result.get("seeds") or [1])
     v = main_result
-    lines += ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
-              f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
-              f"| verified ({mean_label(n, summary['packings']['verified_counted'])} +- se) | "
-              f"{num(v['peak_load_kN'])} +- "
-              f"{num(v['peak_load_se_kN'])} | {num(v['peak_displacement_mm'])} +- "
-              f"{num(v['peak_displacement_se_mm'])} |",
-              f"| error (%) | {summary['error_percent']['load']:.2f} | "
-              f"{summary['error_percent']['displacement']:.2f} |", ""]
+    lines = ["", "| | peak load (kN) | displacement at peak (mm) |", "|---|---:|---:|",
+             f"| target | {target['peak_load_kN']:.4g} | {target['peak_displacement_mm']:.4g} |",
+             f"| verified ({mean_label(n, summary['packings']['verified_counted'])} +- se) | "
+             f"{num(v['peak_load_kN'])} +- "
+             f"{num(v['peak_load_se_kN'])} | {num(v['peak_displacement_mm'])} +- "
+             f"{num(v['peak_displacement_se_mm'])} |",
+             f"| error (%) | {summary['error_percent']['load']:.2f} | "
+             f"{summary['error_percent']['displacement']:.2f} |", ""]
     if n > 1:
         _plot_band(main_result, target, out.judge.main[1], folder / "band.png")
         lines += ["## The ensemble at the estimate", "",
@@ -408,53 +435,82 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
         lines += [f"| {r['n']} | {r['running_mean_kN']:.4g} | {r['se_kN']:.3g} | "
                   f"{r['se_percent']:.1f} |" for r in se_against_n(main_result)]
         lines.append("")
+    return lines
+
+
+def _jump_lines(out) -> list[str]:
+    """The physics jump and every step measured."""
+    load_key, disp_key = out.judge.load_keys
     jump_runs = sum(1 for s in out.history if s.kind == "jump")
     first = out.history[0].result
-    lines += ["## The physics jump", "",
-              f"The run at X0 peaked at {first['peak_load_kN']:.4g} kN, "
-              f"{first['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
-              "the laws F ~ strength and d ~ strength / E_c, steps of at most 10x then 3x, a "
-              "strength bracket bisected where the load stops following them) moved X0 to the "
-              f"sweep centre above, its best run, in {jump_runs} run(s):", "",
-              "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
-              "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["## The physics jump", "",
+             f"The run at X0 peaked at {first['peak_load_kN']:.4g} kN, "
+             f"{first['peak_displacement_mm']:.4g} mm. The jump (pycal/jump.py: "
+             "the laws F ~ strength and d ~ strength / E_c, steps of at most 10x then 3x, a "
+             "strength bracket bisected where the load stops following them) moved X0 to the "
+             f"sweep centre above, its best run, in {jump_runs} run(s):", "",
+             "| run | kind | E_c | sigma_c | tau_c | load (kN) | disp. (mm) | load err % | "
+             "disp. err % | valid |", "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for n, s in enumerate(out.history):
         lines.append(f"| {n} | {s.kind} | {s.x['E_c']:.4g} | {s.x['sigma_c']:.4g} | "
                      f"{s.x['tau_c']:.4g} | {num(s.result.get('peak_load_kN'))} | "
                      f"{num(s.result.get('peak_displacement_mm'))} | "
                      f"{num(s.errors.get(load_key))} | {num(s.errors.get(disp_key))} | "
                      f"{_fraction(s.result)} |")
-    lines += ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
-              fit_markdown(fit, free), "![regression](fit.png)", "",
-              "## Curves and history", "", "![curves](curves.png)", "",
-              "![history](history.png)", ""]
-    if study.target.curve:
-        how = reading(study)
-        cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], *how),
-                                    study.target.curve, study.target.error_displacements_mm)
-        cmp_init = curve_comparison(splitting_curve(out.history[0].result["run_dir"], *how),
-                                    study.target.curve, study.target.error_displacements_mm)
-        figures["curve"] = {"initial": cmp_init, "estimate": cmp_best}
-        lines += ["## Curve match (the Table 5 analogue)", "",
-                  f"Curve R^2: initial {cmp_init.get('curve_r2', float('nan')):.3f}, estimate "
-                  f"{cmp_best.get('curve_r2', float('nan')):.3f}.", "",
-                  "| displacement (mm) | initial error % | estimate error % |", "|---:|---:|---:|"]
-        for d in study.target.error_displacements_mm:
-            k = f"{d:g}"
-            lines.append(f"| {k} | {num(cmp_init.get('relative_error_percent', {}).get(k))} | "
-                         f"{num(cmp_best.get('relative_error_percent', {}).get(k))} |")
-        lines.append("")
+    return lines
+
+
+def _fit_lines(fit, free) -> list[str]:
+    """The response coefficients (the Table 3 analogue) and the plots."""
+    return ["", "## Response coefficients around the sweep centre (the Table 3 analogue)", "",
+            fit_markdown(fit, free), "![regression](fit.png)", "",
+            "## Curves and history", "", "![curves](curves.png)", "",
+            "![history](history.png)", ""]
+
+
+def _curve_match_lines(out, main_result: dict, figures: dict) -> list[str]:
+    """The lab curve's match (the Table 5 analogue), when the target has a curve; its figures
+    go into `figures` (summary.json's "curve")."""
+    study = out.study
+    if not study.target.curve:
+        return []
+    how = reading(study)
+    cmp_best = curve_comparison(splitting_curve(main_result["run_dir"], *how),
+                                study.target.curve, study.target.error_displacements_mm)
+    cmp_init = curve_comparison(splitting_curve(out.history[0].result["run_dir"], *how),
+                                study.target.curve, study.target.error_displacements_mm)
+    figures["curve"] = {"initial": cmp_init, "estimate": cmp_best}
+    lines = ["## Curve match (the Table 5 analogue)", "",
+             f"Curve R^2: initial {cmp_init.get('curve_r2', float('nan')):.3f}, estimate "
+             f"{cmp_best.get('curve_r2', float('nan')):.3f}.", "",
+             "| displacement (mm) | initial error % | estimate error % |", "|---:|---:|---:|"]
+    for d in study.target.error_displacements_mm:
+        k = f"{d:g}"
+        lines.append(f"| {k} | {num(cmp_init.get('relative_error_percent', {}).get(k))} | "
+                     f"{num(cmp_best.get('relative_error_percent', {}).get(k))} |")
+    lines.append("")
+    return lines
+
+
+def _cracks_lines(out, main_result: dict, cracks: dict) -> list[str]:
+    """The verified run's crack map and its validity."""
     r = main_result
     validity = ("a valid test: the splitting crack started "
                 f"{r.get('initiation_offset_ratio') or 0:.2f} R from the centre and the disc "
                 "split along the loaded diameter" if r.get("valid") else
                 f"NOT a valid test: {r.get('invalid_reason')}")
-    lines += ["## Crack map of the verified run", "",
-              f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
-              f"their breaking sum), {cracks['shear']} in shear, by the end of the run (the "
-              f"load {out.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
-              "", "![cracks](cracks.png)", "",
-              f"Verified run folder: `{main_result['run_dir']}`", ""]
+    return ["## Crack map of the verified run", "",
+            f"{cracks['tensile']} bonds broke in tension (tension plus bending dominated "
+            f"their breaking sum), {cracks['shear']} in shear, by the end of the run (the "
+            f"load {out.study.loading.drop_fraction:.0%} below its maximum); {validity}.",
+            "", "![cracks](cracks.png)", "",
+            f"Verified run folder: `{main_result['run_dir']}`", ""]
+
+
+def _notes_lines(out) -> list[str]:
+    """The calibration's notes, the sweep points left out, and the runs that were not valid."""
+    summary = out.summary
+    lines = []
     for note in summary.get("notes", []):
         lines += [f"Note: {note}.", ""]
     if summary.get("left_out_not_quasi_static"):
@@ -467,7 +523,7 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
         lines += [f"| {n} | {s.kind} | {num(s.result.get('peak_load_kN'))} | "
                   f"{s.result.get('invalid_reason')} |" for n, s in invalid]
         lines.append("")
-    return _finish_report(out, summary, folder, lines, plotted, figures)
+    return lines
 
 
 def _finish_report(out, summary: dict, folder: Path, lines: list[str], plotted: tuple,
