@@ -278,14 +278,19 @@ class Calibration:
                                    jump_only=bool(study.tests))
             # a run with no peak before the displacement limit still bounds the peak from
             # below: the jump can start from it
-            if current.result["status"] not in ("ok", "no_peak") or any(
-                    current.result.get(k) is None for k in self.lab.judge.jump_keys):
+            missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
+            if current.result["status"] not in ("ok", "no_peak"):
                 raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
-                                         f"{current.result['status']} "
-                                         f"({', '.join(self.lab.judge.jump_keys)}: "
-                                         + ", ".join(str(current.result.get(k))
-                                                     for k in self.lab.judge.jump_keys) + "): "
+                                         f"{current.result['status']}: "
                                          f"{current.result.get('reason', '')}")
+            if missing:
+                # a compression gauge that cracked before half the peak reads no modulus
+                raise CalibrationStopped(
+                    f"{study.name}: the run at the initial values read no "
+                    f"{' or '.join(missing)}, which the jump aims (a compression test's "
+                    "modulus is read only where its gauge length kept its bonds to half the "
+                    "peak): start from other initial values, or give the splitting test a "
+                    "machine compliance instead of calibration.compliance: fit")
             # the jump runs one packing at a time: the other core builds the sweep's packings
             # and the first verification's and held-out check's
             self.lab.build_ahead("sweep", ("verify", 0), ("holdout", 0))
