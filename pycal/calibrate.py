@@ -23,7 +23,7 @@
 5. Held out: once every decision above is taken, the estimate is run on `calibration.holdout`
    fresh packings (seeds after every seed the verification may reach), first run then and read
    by nothing above: a prediction of the fitted tests on packings the calibration never saw,
-   its interval carrying their scatter and the estimate's covariance (Lab.holdout_verdicts),
+   its interval carrying their scatter and the estimate's covariance (Judge.holdout_verdicts),
    judged by verdict.py's one rule. It decides nothing: it is the figure to trust.
 """
 

@@ -589,7 +589,7 @@ def _tests_lines(summary: dict) -> list[str]:
 
 
 def _check_cell(check: dict | None) -> str:
-    """A held-out check's interval and the se of each of its parts (Lab.holdout_verdicts)."""
+    """A held-out check's interval and the se of each of its parts (Judge.holdout_verdicts)."""
     if check is None:
         return "none (no scatter measured)"
     parts = ", ".join(f"{k} +- {num(v)}" for k, v in check["parts_se"].items())
