@@ -66,6 +66,10 @@ class Outcome:
     store_root: Path
 
 
+# the jump tries at most this many of the ensemble's packings for one that reads what it aims
+JUMP_PACKINGS = 4
+
+
 class CalibrationStopped(RuntimeError):
     """A valid study whose calibration cannot reach its target (exit 1, not 2): where it
     stopped and why. The runs so far stay in the store; `Calibration.lab.history` holds them."""
@@ -185,7 +189,12 @@ class Calibration:
                                    label="calibration sweep")
         self.lab.count_runs(results)
         stacked = (*self.lab.judge.fitted, *map(se_key, self.lab.judge.fitted))
-        rows = usable_rows(table_rows(points, results, stacked))
+        every = table_rows(points, results, stacked)
+        rows = usable_rows(every, self.lab.judge.fitted)
+        if len(rows) < len(usable_rows(every)):
+            self.notes.append(f"{len(usable_rows(every)) - len(rows)} sweep point(s) had no mean "
+                              "of a fitted quantity (every packing's gauge cracked) and were "
+                              "left out of the fit")
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
         fit = fit_table(rows, centre, free, cal.r2_threshold, source=str(self.study.path),
@@ -279,6 +288,17 @@ class Calibration:
             # a run with no peak before the displacement limit still bounds the peak from
             # below: the jump can start from it
             missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
+            # a compression gauge that cracked before half the peak reads no modulus: the jump
+            # takes the next of the ensemble's packings, up to JUMP_PACKINGS
+            while (missing and current.result["status"] in ("ok", "no_peak")
+                   and self.lab.jump_packing + 1 < min(JUMP_PACKINGS, *(
+                       t.specimen.ensemble for _, t in study.named_tests()))):
+                self.lab.jump_packing += 1
+                self.notes.append(f"the run at X0 on packing {self.lab.jump_packing} read no "
+                                  f"{' or '.join(missing)}: the jump runs on the next one")
+                current = self.lab.run("initial", x0, plan=self.lab.plan("first"),
+                                       jump_only=bool(study.tests))
+                missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
             if current.result["status"] not in ("ok", "no_peak"):
                 raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
                                          f"{current.result['status']}: "
@@ -287,10 +307,11 @@ class Calibration:
                 # a compression gauge that cracked before half the peak reads no modulus
                 raise CalibrationStopped(
                     f"{study.name}: the run at the initial values read no "
-                    f"{' or '.join(missing)}, which the jump aims (a compression test's "
-                    "modulus is read only where its gauge length kept its bonds to half the "
-                    "peak): start from other initial values, or give the splitting test a "
-                    "machine compliance instead of calibration.compliance: fit")
+                    f"{' or '.join(missing)} on packings 1-{self.lab.jump_packing + 1}, which "
+                    "the jump aims (a compression test's modulus is read only where its gauge "
+                    "length kept its bonds to half the peak): start from other initial values, "
+                    "or give the splitting test a machine compliance instead of "
+                    "calibration.compliance: fit")
             # the jump runs one packing at a time: the other core builds the sweep's packings
             # and the first verification's and held-out check's
             self.lab.build_ahead("sweep", ("verify", 0), ("holdout", 0))

@@ -30,6 +30,9 @@ class Lab:
         self.workers, self.scheduler = workers, scheduler
         self.judge = Judge(study)   # the targets, and the one verdict rule on them
         self.history: list[Step] = []
+        # the packing the jump runs on (its seed offset): the first whose run at X0 reads every
+        # quantity the jump aims (Calibration._jump_phase)
+        self.jump_packing = 0
         self.runs = 0            # LAMMPS runs this calibration started
         self.used: set = set()   # every run it read (started now or found in the store)
         # packings built ahead on a core the runs leave idle (prefetch.py): on this machine's
@@ -77,8 +80,8 @@ class Lab:
 
 
     def plan(self, stage: str, batch: int = 0):
-        """Each test's (seed offset, packings) at a stage: `first` (the jump: its first
-        packing), `verify` (the estimate: calibration.verify_packings, default the ensemble's
+        """Each test's (seed offset, packings) at a stage: `first` (the jump: its packing,
+        `jump_packing`), `verify` (the estimate: calibration.verify_packings, default the ensemble's
         N, plus `batch` batches), `holdout` (calibration.holdout, default N, plus `batch`
         batches, on seeds after every seed the verification may reach)."""
         cal = self.study.calibration
@@ -87,7 +90,7 @@ class Lab:
             n = test.specimen.ensemble
             verify = cal.verify_packings or n
             if stage == "first":
-                return 0, 1
+                return self.jump_packing, 1
             if stage == "verify":
                 return 0, min(verify + batch * BATCH_PACKINGS, max(verify, cal.max_packings))
             reach = max(verify, cal.max_packings) if cal.precision_percent else verify

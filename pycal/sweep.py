@@ -117,6 +117,9 @@ def sweep(study: Study, store: Store, *, workers: int | None = None,
     return folder / "sweep.csv", rows
 
 
-def usable_rows(rows: list[dict]) -> list[dict]:
-    """Sweep rows a fit may use: ok, and quasi-static (a run that is not is no test)."""
-    return [row for row in rows if row["status"] == "ok" and row.get("quasi_static") is not False]
+def usable_rows(rows: list[dict], responses: tuple = ()) -> list[dict]:
+    """Sweep rows a fit may use: ok, quasi-static (a run that is not is no test), and with a
+    mean of each of `responses` (a state point whose every compression gauge cracked has no
+    modulus to place on a line)."""
+    return [row for row in rows if row["status"] == "ok" and row.get("quasi_static") is not False
+            and all(row.get(r) is not None for r in responses)]

@@ -369,3 +369,18 @@ def test_a_positive_parameter_s_interval_is_log_wide_and_one_reaching_zero_is_no
     friction = uncertainty(LinearModel({"a": 0.0}, {"a": {"mu": 1.0}}), {"mu": 0.5}, ["mu"],
                            {"mu": 1.0}, {"a": 1.0}, {"a": 0.5})
     assert friction["interval"]["mu"] == pytest.approx([0.0, 0.5 + 1.959964 * 0.5], abs=1e-6)
+
+
+def test_a_sweep_row_without_a_mean_of_a_fitted_quantity_is_left_out_of_the_fit():
+    """Constructed rows: ok and quasi-static, one without a modulus mean (every gauge cracked),
+    one not quasi-static, one failed: only the first is usable for a fit of the modulus; for
+    the load alone, the row without a modulus is usable too."""
+    from pycal.sweep import usable_rows
+
+    rows = [{"status": "ok", "quasi_static": True, "load": 1.0, "modulus": 30.0},
+            {"status": "ok", "quasi_static": True, "load": 1.1, "modulus": None},
+            {"status": "ok", "quasi_static": False, "load": 1.2, "modulus": 31.0},
+            {"status": "failed", "load": None, "modulus": None}]
+    assert usable_rows(rows, ("load", "modulus")) == rows[:1]
+    assert usable_rows(rows, ("load",)) == rows[:2]
+    assert usable_rows(rows) == rows[:2]

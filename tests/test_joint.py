@@ -6,16 +6,18 @@ from __future__ import annotations
 import copy
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 from pycal import joint
-from pycal.calibrate import Calibration
+from pycal.calibrate import Calibration, CalibrationStopped
 from pycal.compliance import fitted_compliance
 from pycal.judge import Step
 from pycal.optimize import RESPONDS, LinearModel, pinning
+from pycal.store import Store
 from pycal.study import load_study
 from pycal.twin import SMALL_TRUTH, small_twins
 
@@ -397,3 +399,31 @@ def test_a_calibrated_compliance_is_the_crosshead_reading_recomputed_from_the_cu
     assert row["verified"] == pytest.approx(0.5, rel=1e-6)     # met by C, by construction
     assert "machine compliance, fitted" in pycal(
         "calibrate", _write(tmp_path, COMPLIANT)).stdout
+
+
+@pytest.mark.slow
+def test_the_jump_runs_on_the_first_packing_whose_gauge_reads_a_modulus(tmp_path):
+    """The small pair with a fitted compliance and the bonds' strengths scattered at 0.6: at
+    X0 the first rectangle's gauge length loses its bonds before half the peak and reads no
+    modulus (its result file says so), the second's reads one. The jump, which aims the
+    modulus, takes packing 2 for every run it makes, and a note says why. Before, the
+    calibration stopped at X0 (exit 1)."""
+    raw = copy.deepcopy(COMPLIANT)
+    raw["initial"] = {**raw["initial"], "strength_scatter": 0.6}
+    raw["calibration"] = {**raw["calibration"], "iterations": 0}
+    store = tmp_path / "runs"
+    cal = Calibration(load_study(_write(tmp_path, raw)), Store(store), workers=2,
+                      progress=False)
+    try:
+        cal.run()
+    except CalibrationStopped:   # where the target leads after the jump is not claimed here
+        pass
+    first, *rest = cal.lab.history
+    press = [json.loads((Path(m["run_dir"]) / "result.json").read_text())
+             for m in first.result["tests"]["press"]["members"]]
+    assert [m["seed"] for m in first.result["tests"]["press"]["members"]] == [1]
+    assert press[0]["youngs_modulus_GPa"] is None
+    jumped = [s for s in rest if s.kind in ("initial", "jump")]
+    assert jumped and all(s.result["tests"]["press"]["seeds"] == [2] for s in jumped)
+    assert jumped[0].result["tests"]["press"]["youngs_modulus_GPa"] is not None
+    assert any("packing 1 read no press.youngs_modulus_GPa" in n for n in cal.notes)
