@@ -191,17 +191,16 @@ class Calibration:
         stacked = (*self.lab.judge.fitted, *map(se_key, self.lab.judge.fitted))
         every = table_rows(points, results, stacked)
         rows = usable_rows(every, self.lab.judge.fitted)
-        if len(rows) < len(usable_rows(every)):
-            self.notes.append(f"{len(usable_rows(every)) - len(rows)} sweep point(s) had no mean "
-                              "of a fitted quantity (every packing's gauge cracked) and were "
-                              "left out of the fit")
+        unmeasured = len(usable_rows(every)) - len(rows)
+        if unmeasured:
+            self.notes.append(f"{unmeasured} sweep point(s) had no mean of a fitted quantity "
+                              "(every packing's gauge cracked) and were left out of the fit")
         self.left_out += sum(r["status"] == "ok" and r.get("quasi_static") is False
                              for r in results)
         fit = fit_table(rows, centre, free, cal.r2_threshold, source=str(self.study.path),
                         responses=self.lab.judge.fitted,
                         rule="t" if cal.design == "cheap" else "r2")
-        self.fits.append((centre, steps, fit, table_rows(points, results, stacked),
-                          member_rows(points, results)))
+        self.fits.append((centre, steps, fit, every, member_rows(points, results)))
         return fit
 
     def _solve(self, model, centre, steps, anchor):
@@ -283,22 +282,21 @@ class Calibration:
         steps = {p: abs(v) for p, v in study.steps.items()}
         current = Step("initial", dict(x0), {}, {})
         if self.lab.judge.main is not None:
-            current = self.lab.run("initial", x0, plan=self.lab.plan("first"),
-                                   jump_only=bool(study.tests))
-            # a run with no peak before the displacement limit still bounds the peak from
-            # below: the jump can start from it
-            missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
             # a compression gauge that cracked before half the peak reads no modulus: the jump
             # takes the next of the ensemble's packings, up to JUMP_PACKINGS
-            while (missing and current.result["status"] in ("ok", "no_peak")
-                   and self.lab.jump_packing + 1 < min(JUMP_PACKINGS, *(
-                       t.specimen.ensemble for _, t in study.named_tests()))):
-                self.lab.jump_packing += 1
-                self.notes.append(f"the run at X0 on packing {self.lab.jump_packing} read no "
-                                  f"{' or '.join(missing)}: the jump runs on the next one")
+            tries = min(JUMP_PACKINGS, *(t.specimen.ensemble for _, t in study.named_tests()))
+            for packing in range(tries):
+                self.lab.jump_packing = packing
                 current = self.lab.run("initial", x0, plan=self.lab.plan("first"),
                                        jump_only=bool(study.tests))
                 missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
+                # a run with no peak before the displacement limit still bounds the peak from
+                # below: the jump can start from it
+                if (not missing or current.result["status"] not in ("ok", "no_peak")
+                        or packing + 1 == tries):
+                    break
+                self.notes.append(f"the run at X0 on packing {packing + 1} read no "
+                                  f"{' or '.join(missing)}: the jump runs on the next one")
             if current.result["status"] not in ("ok", "no_peak"):
                 raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
                                          f"{current.result['status']}: "

@@ -330,7 +330,7 @@ def cmd_check(args) -> int:
     workers = args.workers or os.cpu_count() or 1
     first = plan.time_first_runs(study, store)
     print("one run at X0 on its first packing, on this machine: " + ", ".join(
-        f"{name or study.name} {wall:.1f} s" for name, (wall, _) in first.items())
+        f"{name or study.name} {wall:.1f} s" for name, wall in first.items())
         + " (stored: calibrate reads the fitted tests' back)")
     lo, hi = plan.expected_seconds(stages, first, workers)
     span = (f"{lo:.0f}-{hi:.0f} s" if hi < 120 else f"{lo / 60:.1f}-{hi / 60:.1f} minutes")

@@ -37,13 +37,14 @@ class StudyError(ValueError):
         super().__init__(f"{file}: {key}: {message}")
 
 
-def unknown(what: str, key: str, known) -> str:
+def unknown(what: str, key: str, known, known_text: str | None = None) -> str:
     """The refusal of an unknown `key`: its nearest known key, when one is close, then the
-    known ones ("unknown key; did you mean 'ensemble'? known: ...")."""
+    known ones ("unknown key; did you mean 'ensemble'? known: ..."), or `known_text` in their
+    place."""
     known = [str(k) for k in known]
     near = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
     return f"unknown {what}; " + (f"did you mean {near[0]!r}? " if near else "") + (
-        f"known: {', '.join(known)}")
+        f"known: {known_text or ', '.join(known)}")
 
 
 # ---- typed, frozen study -------------------------------------------------------------------

@@ -106,7 +106,6 @@ def aggregate(results: list[dict], member_seeds: list[int], wall_s: float,
                          f"{'; '.join(sorted(reasons))}")
     else:
         out["reason"] = ""
-    out["lab_mean"] = lab_mean
     out["counts"] = {}
     for key in quantities:
         out[key], out[se_key(key)] = mean_se(r.get(key) for r in ok)

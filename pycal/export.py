@@ -75,9 +75,10 @@ def splitting_or_first(study: Study) -> Study:
 
 
 def material_text(summary: dict, study: Study, folder: Path, thickness_m: float,
-                  radius_min_m: float, forced: bool) -> str:
+                  radius_min_m: float) -> str:
     """material.lmp: the provenance of every microparameter, then the microparameters and the
-    interactions exactly as pycal's decks include them."""
+    interactions exactly as pycal's decks include them (and, for a calibration that did not
+    converge, exported with --force, that it did not)."""
     test = splitting_or_first(study)
     interval = summary.get("interval") or {}
     rows = [{"name": p, "value": v, "interval": interval.get(p),
@@ -88,18 +89,18 @@ def material_text(summary: dict, study: Study, folder: Path, thickness_m: float,
            "radius_min_m": radius_min_m, "deck_name": USER_DECK, "bond_file": BONDS_NAME,
            "pycal_version": __version__, "calibration": folder.name,
            "calibration_key": summary["calibration_key"], "study_name": study.name,
-           "converged": bool(summary.get("converged")), "forced": forced, "rows": rows}
+           "forced": not summary.get("converged"), "rows": rows}
     return environment().get_template(MATERIAL_TEMPLATE).render(ctx)
 
 
-def readme_text(summary: dict, study: Study, folder: Path, forced: bool) -> str:
+def readme_text(summary: dict, study: Study, folder: Path) -> str:
     """README.md: what the set was calibrated at, and where it holds."""
     lines = [f"# The calibrated material of {study.name}", "",
              f"From pycal {__version__}, calibration `{folder.name}` (key "
              f"`{summary['calibration_key']}`), study `{summary['study']}`"
              + (f" with {', '.join(summary['overrides'])}" if summary.get("overrides") else "")
              + ".", ""]
-    if forced:
+    if not summary.get("converged"):
         lines += ["**This calibration did not converge** (exported with --force): its "
                   "estimate does not meet every target.", ""]
     lines += ["It was calibrated on these tests, and holds at their particle sizes and packing "
@@ -127,11 +128,10 @@ def export(folder: Path, out: Path, force: bool) -> list[Path]:
     """`pycal export`: material.lmp and README.md of a calibration, into `out`."""
     summary, study = calibrated(folder, force)
     test = splitting_or_first(study)
-    forced = not summary.get("converged")
     texts = {MATERIAL_NAME: material_text(summary, study, folder,
                                           test.specimen.thickness_mm * 1e-3,
-                                          test.specimen.radius_min_mm * 1e-3, forced),
-             "README.md": readme_text(summary, study, folder, forced)}
+                                          test.specimen.radius_min_mm * 1e-3),
+             "README.md": readme_text(summary, study, folder)}
     return _write(out, texts)
 
 
@@ -227,8 +227,8 @@ def groups_text(groups: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, seed: int,
-                   forced: bool) -> dict:
+def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, seed: int
+                   ) -> dict:
     """The files of `pycal specimen` for `outline` ({"disc": D}, {"rectangle": (W, H),
     "notch": (depth, width) or None} or {"polygon": vertices (n, 2)}, with "thickness": T;
     mm), as texts. A polygon's discs are centred on its bounding box's centre."""
@@ -269,11 +269,10 @@ def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, see
             BONDS_NAME: env.get_template("bond_coeffs.lmp.j2").render(ctx),
             GROUPS_NAME: groups_text(side_groups(packing)),
             MATERIAL_NAME: material_text(summary, study, folder, packing.thickness_m,
-                                         float(packing.r_m.min()), forced)}
+                                         float(packing.r_m.min()))}
 
 
 def write_specimen(folder: Path, out: Path, outline: dict, seed: int, force: bool) -> list[Path]:
     """`pycal specimen`: the user's outline, bonded at the calibration's rules, into `out`."""
     summary, study = calibrated(folder, force)
-    return _write(out, specimen_files(summary, study, folder, outline, seed,
-                                      not summary.get("converged")))
+    return _write(out, specimen_files(summary, study, folder, outline, seed))

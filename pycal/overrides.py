@@ -4,7 +4,6 @@ reported against the --set that gave it)."""
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import fields
 
@@ -80,11 +79,10 @@ def apply_overrides(raw: dict, overrides: list[str]) -> dict:
             if _settable(section):
                 raise StudyError(f"--set {item}", name, unknown(
                     "name", name, [f"{section}.{k}" for k in _settable(section)]))
-            near = difflib.get_close_matches(name, PARAMETERS, n=1, cutoff=0.6)
-            raise StudyError(f"--set {item}", name, "unknown name; " + (
-                f"did you mean {near[0]!r}? " if near else "") + "known: a microparameter ("
-                + ", ".join(PARAMETERS) + ") or a dotted field such as "
-                "loading.platen_speed_m_s, target.peak_load_kN, calibration.tolerance_percent")
+            raise StudyError(f"--set {item}", name, unknown(
+                "name", name, PARAMETERS, "a microparameter (" + ", ".join(PARAMETERS) + ") or "
+                "a dotted field such as loading.platen_speed_m_s, target.peak_load_kN, "
+                "calibration.tolerance_percent"))
         value = _override_value(name, text)
         node = raw
         for part in section.split("."):          # loading.strip is a mapping in a mapping

@@ -21,7 +21,6 @@ takes a different number of steps from one at X0, so the time is a guide, not a 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 from . import joint
@@ -97,27 +96,24 @@ def stages(study: Study) -> list[Stage]:
 
 
 def time_first_runs(study: Study, store) -> dict:
-    """Each test's (and prediction's) one run at X0 on its first packing: name -> (the run's
-    LAMMPS wall s, the packing build and start-up s around it; 0 when read from the store).
+    """Each test's (and prediction's) one run at X0 on its first packing: name -> the run's
+    LAMMPS wall, s (its own, when it is read from the store).
     A fitted test's run is the calibration's own first run; a prediction's is not (it runs
     at the estimate, on seeds from 1001), and costs one run more."""
     x0 = study.initial.as_dict()
     tests = [*study.named_tests(), *((n, t) for n, t, _ in study.predictions)]
     out = {}
     for name, test in tests:
-        start = time.perf_counter()
+        # an ensemble of one is that run's own result: its wall_s is the run's
         result = joint.run_points(test, [x0], store, plan=lambda _: (0, 1), workers=1,
                                   progress=False)[0]
-        elapsed = time.perf_counter() - start
-        member = (result.get("members") or [result])[0]
-        wall = member.get("wall_s") or result.get("wall_s") or 0.0
-        out[name] = (float(wall), 0.0 if result.get("cached") else max(0.0, elapsed - wall))
+        out[name] = float(result.get("wall_s") or 0.0)
     return out
 
 
 def expected_seconds(plan: list[Stage], first: dict, workers: int) -> tuple[float, float]:
     """The fewest and most seconds of `plan`, each run taking its test's wall from `first`
     (`time_first_runs`), shared over `workers`."""
-    few = sum(first[t][0] * k for s in plan for t, k in s.fewest.items())
-    most = sum(first[t][0] * k for s in plan for t, k in s.most.items())
+    few = sum(first[t] * k for s in plan for t, k in s.fewest.items())
+    most = sum(first[t] * k for s in plan for t, k in s.most.items())
     return few / workers, most / workers

@@ -309,7 +309,7 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
     plot_fit(fit, free, folder / "fit.png", members)
     (folder / "fit.json").write_text(json.dumps(fit.as_json(), indent=2, sort_keys=True))
     if out.judge.main is None:        # no splitting test: the tests' tables are the report
-        return _write_tests_only(out, summary, folder, fit, free, plotted)
+        return _write_tests_only(out, folder, fit, free, plotted)
     # the splitting test's own figures (its curves, crack map, ensemble band): in a study with
     # tests:, the first Brazilian test's
     main_result = out.best.result["tests"][out.judge.jump_test] if study.tests else out.best.result
@@ -321,7 +321,7 @@ def write_report(out, folder: Path, plotted: tuple = ()) -> Path:
              *_verified_lines(out, main_result, folder), *_jump_lines(out),
              *_fit_lines(fit, free), *_curve_match_lines(out, main_result, figures),
              *_cracks_lines(out, main_result, cracks), *_notes_lines(out)]
-    return _finish_report(out, summary, folder, lines, plotted, figures)
+    return _finish_report(out, folder, lines, plotted, figures)
 
 
 def _target_of(out) -> dict:
@@ -526,11 +526,12 @@ def _notes_lines(out) -> list[str]:
     return lines
 
 
-def _finish_report(out, summary: dict, folder: Path, lines: list[str], plotted: tuple,
+def _finish_report(out, folder: Path, lines: list[str], plotted: tuple,
                    figures: dict | None = None) -> Path:
     """report.md (with the predictions' section when the summary has predictions),
     summary.json (with the report's `figures` and the objective recomputed from the verified
     means) and history.json."""
+    summary = out.summary
     if summary.get("predictions"):
         lines = [*lines, "", predictions_markdown(summary["predictions"], plotted)]
     (folder / "report.md").write_text("\n".join(lines))
@@ -597,9 +598,9 @@ def _check_cell(check: dict | None) -> str:
             f"{check['dof']:.3g} degrees of freedom)")
 
 
-def _write_tests_only(out, summary: dict, folder: Path, fit, free, plotted: tuple) -> Path:
+def _write_tests_only(out, folder: Path, fit, free, plotted: tuple) -> Path:
     """The report of a calibration without a splitting test (compression targets alone)."""
-    study = out.study
+    study, summary = out.study, out.summary
     lines = [f"# Calibration of `{study.name}`", "",
              f"**Result:** {'converged' if summary['converged'] else 'NOT converged'} after "
              f"{summary['iterations']} iteration(s) and {runs_text(summary)} "
@@ -613,7 +614,7 @@ def _write_tests_only(out, summary: dict, folder: Path, fit, free, plotted: tupl
     lines += ["", *_pinning_lines(summary), *_tests_lines(summary),
               "## Response coefficients", "", fit_markdown(fit, free), "![regression](fit.png)",
               "", "![history](history.png)", ""]
-    return _finish_report(out, summary, folder, lines, plotted)
+    return _finish_report(out, folder, lines, plotted)
 
 
 def write_stopped(out, reason: str, folder: Path) -> Path:
