@@ -390,10 +390,13 @@ def test_version_and_a_run_that_did_not_peak(store_root):
     (_set(["specimen", "ensembel"], 4), "specimen.ensembel", "'ensemble'"),
     (_set(["targt"], {}), "targt", "'target'"),
     (_set(["specimen", "zzz"], 4), "specimen.zzz", None),
+    # "size" is 0.5 like "seed": below the 0.6 cutoff, so no suggestion (a cutoff of 0.5
+    # would name "seed", and this case fails)
+    (_set(["specimen", "size"], 4), "specimen.size", None),
 ])
 def test_a_misspelt_key_is_named_with_its_nearest(tmp_path, store_root, mutate, key, near):
     """difflib's closest known key at 0.6 similarity: a typo of one or two letters is named,
-    a key like no other is not."""
+    a key like no other (or only half like one) is not."""
     line = _refused(store_root, ["run", _study(tmp_path, mutate)], key, "unknown")
     assert (f"did you mean {near}?" in line) if near else ("did you mean" not in line)
 
