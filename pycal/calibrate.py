@@ -29,20 +29,18 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import joint, summaries
-from . import jump as jump_rules
+from . import joint, jump_runs, summaries
 from .compliance import compliance_summary
 from .ensemble import LAB_FLOOR
 from .fit import fit_table, stiffness_target
 from .judge import Judge, Step
-from .lab import Lab
+from .lab import CalibrationStopped, Lab
 from .optimize import LinearModel, misfit, pinning, solve
 from .scene import se_key
 from .store import Store
@@ -66,51 +64,8 @@ class Outcome:
     store_root: Path
 
 
-# the jump tries at most this many of the ensemble's packings for one that reads what it aims
-JUMP_PACKINGS = 4
-
-
-class CalibrationStopped(RuntimeError):
-    """A valid study whose calibration cannot reach its target (exit 1, not 2): where it
-    stopped and why. The runs so far stay in the store; `Calibration.lab.history` holds them."""
-
-
 def _worst(errors: dict) -> float:
     return max(errors.values())
-
-
-def _project(x: dict, study: Study, keep: tuple[str, ...]) -> dict:
-    """The nearest point (relative change, positive values) that satisfies the constraints;
-    fixed values are held, and the parameters in `keep` move only as a last resort (weight
-    100), so a constraint such as tau_c - sigma_c >= 100 raises tau_c rather than undoing the
-    strength scaling that aims at the target load."""
-    from scipy.optimize import minimize
-
-    from .optimize import PHYSICAL_LOWER
-
-    if all(c.value(x) >= 0 for c in study.constraints):
-        return x
-    # only what a constraint names can help meet it: the rest stay exactly where they are (an
-    # optimiser over all of them left beta at 1.0000000255 on the demo)
-    named = {p for c in study.constraints for p, v in c.coefficients if v}
-    movable = [p for p in PARAMETERS if p not in study.fixed and p in named]
-    ref = np.array([abs(x[p]) or 1.0 for p in movable])
-    weight = np.array([100.0 if p in keep else 1.0 for p in movable])
-    x_m = np.array([x[p] for p in movable])
-
-    def full(z):
-        y = dict(x)
-        y.update(zip(movable, (x_m + ref * z).tolist(), strict=True))
-        return y
-
-    cons = [{"type": "ineq", "fun": (lambda z, c=c: c.value(full(z)))} for c in study.constraints]
-    bounds = [((PHYSICAL_LOWER[p] - x[p]) / r, None) for p, r in zip(movable, ref, strict=True)]
-    out = minimize(lambda z: float(np.sum(weight * z * z)), np.zeros(len(movable)),
-                   constraints=cons, bounds=bounds, method="SLSQP")
-    if not out.success or any(c.value(full(out.x)) < -1e-6 for c in study.constraints):
-        raise StudyError(study.path, "constraints", "no point near the rescaled values "
-                         f"satisfies {', '.join(c.text for c in study.constraints)}")
-    return full(out.x)
 
 
 def check_constraints(study: Study) -> None:
@@ -136,19 +91,6 @@ def check_constraints(study: Study) -> None:
         texts = ", ".join(c.text for c in study.constraints)
         raise StudyError(study.path, "constraints", f"{texts} cannot hold together with the "
                          "fixed values at any positive microparameters")
-
-
-def jump_point(study: Study, x0: dict, log_s: float, log_e: float) -> dict:
-    """X0 with the strengths scaled by s and E_c by e, projected onto the constraints. Only a
-    free parameter moves: one without a step, or fixed, is what the study holds (a tau_c
-    without a step once left the quick study's jump 24 % above its value)."""
-    new = dict(x0)
-    free = study.free()
-    for p, log_factor in (("sigma_c", log_s), ("tau_c", log_s), ("E_c", log_e)):
-        if p in free:
-            new[p] *= math.exp(log_factor)
-    new.update(study.fixed)
-    return _project(new, study, keep=("sigma_c", "E_c"))
 
 
 class Calibration:
@@ -209,30 +151,6 @@ class Calibration:
                      self.lab.judge.fit_target, study.calibration.objective, source=str(study.path),
                      anchor=anchor)
 
-    def _jump(self, current: Step) -> Step:
-        """Rescaling runs from X0 (`current`) by the rules of jump.py; the best of them."""
-        x0, keys, lab = current.x, self.lab.judge.jump_keys, self.lab
-        aim = tuple(math.log(lab.judge.target[k]) for k in keys)
-        steps = [current]
-
-        def evaluate(log_s: float, log_e: float) -> jump_rules.Probe | None:
-            nxt = lab.run("jump", jump_point(self.study, x0, log_s, log_e),
-                          plan=lab.plan("first"), jump_only=bool(self.study.tests))
-            if nxt.result["status"] not in ("ok", "no_peak"):
-                self.notes.append(f"a jump run ended {nxt.result['status']} "
-                                  f"({nxt.result.get('reason', '')})")
-                return None
-            if any(nxt.result.get(k) is None for k in keys):
-                self.notes.append(f"a jump run read no {' or '.join(keys)}")
-                return None
-            steps.append(nxt)
-            return jump_rules.probe(nxt.result, keys, log_s, log_e)
-
-        law = jump_rules.MODULUS_LAW if lab.judge.fit_compliance else jump_rules.PHYSICS
-        probes = jump_rules.search(evaluate, jump_rules.probe(current.result, keys, 0.0, 0.0),
-                                   aim, law)
-        return steps[jump_rules.best(probes, aim)]
-
     def best(self) -> Step:
         """The verified run closest to the target, as `run` chose it."""
         return self._best
@@ -273,54 +191,18 @@ class Calibration:
             self.lab.close()
 
     def _jump_phase(self) -> tuple[Step, dict, dict]:
-        """1. The physics jump, on the first packing of the splitting test (the scale is ten
-        times off; the ensemble's scatter is corrected by the sweep that follows); a study
-        with no splitting test sweeps round X0 itself. Returns the jump's best step, the
-        sweep's centre and its steps (the rescaled parameters' steps scaled with them)."""
-        study = self.study
-        x0 = study.initial.as_dict()
-        steps = {p: abs(v) for p, v in study.steps.items()}
-        current = Step("initial", dict(x0), {}, {})
+        """1. The physics jump (jump_runs.py), on the first packing of the splitting test; a
+        study with no splitting test sweeps round X0 itself. Returns the jump's best step, the
+        sweep's centre and its steps."""
+        current = Step("initial", self.study.initial.as_dict(), {}, {})
         if self.lab.judge.main is not None:
-            # a compression gauge that cracked before half the peak reads no modulus: the jump
-            # takes the next of the ensemble's packings, up to JUMP_PACKINGS
-            tries = min(JUMP_PACKINGS, *(t.specimen.ensemble for _, t in study.named_tests()))
-            for packing in range(tries):
-                self.lab.jump_packing = packing
-                current = self.lab.run("initial", x0, plan=self.lab.plan("first"),
-                                       jump_only=bool(study.tests))
-                missing = [k for k in self.lab.judge.jump_keys if current.result.get(k) is None]
-                # a run with no peak before the displacement limit still bounds the peak from
-                # below: the jump can start from it
-                if (not missing or current.result["status"] not in ("ok", "no_peak")
-                        or packing + 1 == tries):
-                    break
-                self.notes.append(f"the run at X0 on packing {packing + 1} read no "
-                                  f"{' or '.join(missing)}: the jump runs on the next one")
-            if current.result["status"] not in ("ok", "no_peak"):
-                raise CalibrationStopped(f"{study.name}: the run at the initial values ended "
-                                         f"{current.result['status']}: "
-                                         f"{current.result.get('reason', '')}")
-            if missing:
-                # a compression gauge that cracked before half the peak reads no modulus
-                raise CalibrationStopped(
-                    f"{study.name}: the run at the initial values read no "
-                    f"{' or '.join(missing)} on packings 1-{self.lab.jump_packing + 1}, which "
-                    "the jump aims (a compression test's modulus is read only where its gauge "
-                    "length kept its bonds to half the peak): start from other initial values, "
-                    "or give the splitting test a machine compliance instead of "
-                    "calibration.compliance: fit")
+            current = jump_runs.first_run(self.study, self.lab, self.notes)
             # the jump runs one packing at a time: the other core builds the sweep's packings
             # and the first verification's and held-out check's
             self.lab.build_ahead("sweep", ("verify", 0), ("holdout", 0))
             self.phase = "the physics jump"
-            current = self._jump(current)
-        centre = dict(current.x)
-        centre_steps = dict(steps)
-        for p in ("E_c", "sigma_c", "tau_c"):
-            if p in centre_steps:
-                centre_steps[p] = steps[p] * centre[p] / x0[p]
-        return current, centre, centre_steps
+            current = jump_runs.jump(self.study, self.lab, current, self.notes)
+        return (current, *jump_runs.sweep_centre(self.study, current))
 
     def _estimate_phase(self, current: Step, centre: dict, centre_steps: dict):
         """2. Sweep, fit, estimate, verify: returns the fit, the best step and the anchor of

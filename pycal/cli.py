@@ -295,9 +295,12 @@ def cmd_specimen(args) -> int:
             raise StudyError("--notch", "notch", "a notch needs --rectangle (a beam)")
         outline["notch"] = tuple(args.notch)
     outline["thickness"] = args.thickness_mm
-    paths = write_specimen(Path(args.calibration), Path(args.output), outline, args.seed,
-                           args.force)
+    outline["radii"] = tuple(args.radii) if args.radii else None
+    paths, warning = write_specimen(Path(args.calibration), Path(args.output), outline,
+                                    args.seed, args.force)
     print("wrote " + ", ".join(str(p) for p in paths))
+    if warning:
+        print(f"pycal: warning: {warning}", file=sys.stderr)
     return 0
 
 
@@ -343,7 +346,7 @@ def cmd_calibrate(args) -> int:
     study = load_study(args.study, args.overrides)
     from .calibrate import Calibration, CalibrationStopped, calibration_key, runs_text
     from .ensemble import mean_label
-    from .report import compliance_text, write_report, write_stopped
+    from .report import ESTIMATE_NAME, compliance_text, write_report, write_stopped
     from .store import Store, state_hash
 
     store = Store()
@@ -435,6 +438,7 @@ def cmd_calibrate(args) -> int:
                   f"valid tests (first: {bad[0].get('invalid_reason')}); see the report")
         _print_predictions(summary)
         print(f"report: {report}")
+        print(f"estimate, as a study's initial: section: {report.parent / ESTIMATE_NAME}")
     if study.calibration.require_valid and summary["validity_warning"]:
         print("pycal: calibration.require_valid is set and the estimate is not a calibration "
               "of valid tests", file=sys.stderr)
@@ -630,22 +634,28 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
+STUDY_HELP = "the study file (YAML), or a folder holding study.yaml"
+JSON_HELP = "print the result as one JSON line (last line)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser = _Parser(prog="pycal", description=__doc__)
     parser.add_argument("--version", action="version", version=f"pycal {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="run one Brazilian test at the study's microparameters")
-    p.add_argument("study")
+    p = sub.add_parser("run", help="run the study's test (or each of its tests) at its "
+                                   "microparameters, on its ensemble of packings")
+    p.add_argument("study", help=STUDY_HELP)
     _add_set(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON (last line)")
     p.add_argument("--workers", type=_count_arg(1), default=None,
                    help="parallel runs of an ensemble's packings (default: one per core)")
     _add_scheduler(p)
     p.set_defaults(func=cmd_run)
-    p = sub.add_parser("render", help="write a deck runnable with `lmp -in in.brazilian`")
-    p.add_argument("study")
+    p = sub.add_parser("render", help="write the study's deck, runnable with `lmp -in DECK` "
+                                      "(in.brazilian, in.compression, ...)")
+    p.add_argument("study", help=STUDY_HELP)
     _add_set(p)
     p.add_argument("-o", "--output", required=True, help="folder to write the deck into")
     p.set_defaults(func=cmd_render)
@@ -653,7 +663,7 @@ def build_parser() -> argparse.ArgumentParser:
                              ("calibrate", cmd_calibrate, "jump, sweep, fit, estimate, verify, "
                                                           "iterate, report")):
         p = sub.add_parser(name, help=text)
-        p.add_argument("study")
+        p.add_argument("study", help=STUDY_HELP)
         _add_set(p)
         p.add_argument("--workers", type=_count_arg(1), default=None,
                        help="local parallel runs (default: one per core)")
@@ -661,7 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "calibrate":
             p.add_argument("--iterations", type=_count_arg(0), default=None,
                            help="iterations after the first estimate (default: study's)")
-            p.add_argument("--json", action="store_true")
+            p.add_argument("--json", action="store_true", help=JSON_HELP)
         p.set_defaults(func=func)
     p = sub.add_parser("init", help="write a commented study for your tests, to fill in")
     p.add_argument("study", help="the study file to write (e.g. mylab/study.yaml)")
@@ -687,6 +697,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a notch sawn into the rectangle's bottom edge at mid-span")
     p.add_argument("--thickness-mm", type=_positive_arg, default=None,
                    help="the specimen's thickness (default: the calibration's)")
+    p.add_argument("--radii", type=_positive_arg, nargs=2, metavar=("RMIN_MM", "RMAX_MM"),
+                   help="other disc radii than the calibration's (it warns: a set holds at "
+                        "its radii)")
     p.add_argument("--seed", type=_count_arg(1), default=1, help="the packing's seed")
     p.set_defaults(func=cmd_specimen)
     p = sub.add_parser("check", help="validate a study as calibrate will, and print the runs "
@@ -699,31 +712,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plan only: run nothing (the time needs one run of each test)")
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("bench", help="wall time against peak error for the numerical knobs")
-    p.add_argument("study")
+    p.add_argument("study", help=STUDY_HELP)
     _add_set(p)
     p.add_argument("--quick", action="store_true",
                    help="a reduced grid of knobs and a cheaper reference, on any study "
                         "(the small disc: about half a minute)")
-    p.add_argument("--workers", type=_count_arg(1), default=None)
+    p.add_argument("--workers", type=_count_arg(1), default=None,
+                   help="local parallel runs (default: one per core)")
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("fit", help="linear response coefficients from a sweep table")
-    p.add_argument("study")
+    p.add_argument("study", help=STUDY_HELP)
     p.add_argument("--results", help="a results CSV from any simulator (same columns)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
     p.set_defaults(func=cmd_fit)
     p = sub.add_parser("optimize", help="constrained estimate from the fitted responses")
-    p.add_argument("study")
+    p.add_argument("study", help=STUDY_HELP)
     p.add_argument("--fit", help="a fit.json to optimise on (no LAMMPS needed); '-' reads it "
                                  "from stdin, and `pycal fit --json`'s line is taken as it is")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
     p.set_defaults(func=cmd_optimize)
     p = sub.add_parser("predict", help="a study's predictions at a finished calibration's "
                                        "estimate")
     p.add_argument("calibration", help="the calibration's folder (runs/calibrations/NAME-KEY)")
-    p.add_argument("study")
-    p.add_argument("--workers", type=_count_arg(1), default=None)
+    p.add_argument("study", help=STUDY_HELP)
+    p.add_argument("--workers", type=_count_arg(1), default=None,
+                   help="local parallel runs (default: one per core)")
     _add_scheduler(p)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
     p.set_defaults(func=cmd_predict)
     p = sub.add_parser("schema", help="the study file's JSON Schema (or its reference page)")
     p.add_argument("--markdown", action="store_true",

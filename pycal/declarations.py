@@ -129,9 +129,9 @@ class Loading:
                                             "times the expected peak's", "mm", positive=True)
     strip: Strip | None = key(None, "packing strips {thickness_mm, width_mm, modulus_GPa}; none: "
                               "the bearing touches the disc")
-    platen_friction: float | None = key(None, "compression: the platens' friction coefficient "
-                                        "(0: lubricated ends); none: the contacts' mu", "-",
-                                        nonnegative=True)
+    platen_friction: float | None = key(None, "compression, biaxial: the platens' friction "
+                                        "coefficient (0: lubricated ends); none: the "
+                                        "contacts' mu", "-", nonnegative=True)
     machine_compliance_mm_per_kN: float = key(0.0, "the frame and seating a crosshead reads: "
                                               "the platens' displacement is the bearings' "
                                               "travel plus C F (read off, not run)", "mm/kN",
@@ -139,6 +139,10 @@ class Loading:
     grip_length_mm: float | None = key(None, "tension: the length of each end glued to a rigid "
                                        "grip; none: a tenth of the height", "mm",
                                        positive=True)
+    lateral_stress_MPa: float | None = key(None, "biaxial: the lateral stress held on the "
+                                           "rectangle's two sides while the platens close; "
+                                           "none: 0 (the compression test)", "MPa",
+                                           nonnegative=True)
 
 
 @dataclass(frozen=True)
@@ -297,7 +301,7 @@ class Study:
     constraints: tuple = ()
     target: Target | None = None
     calibration: Calibration = Calibration()
-    scene: str = "brazilian"          # brazilian | compression | tension | bending
+    scene: str = "brazilian"          # brazilian | compression | tension | bending | biaxial
     tests: tuple = ()                 # several tests of one material: ((name, Study), ...),
                                       # each with its own scene, specimen, loading and target;
                                       # empty for a single-test study (this study is the test)
@@ -368,6 +372,7 @@ class SceneKeys:
     grips: bool = False           # loading.grip_length_mm (the tension scene's grips)
     beam: bool = False            # a beam of EN 12390-5's proportions from specimen.depth_mm
     platen_friction: bool = False  # loading.platen_friction: flat platens press it
+    lateral: bool = False          # loading.lateral_stress_MPa: its sides are pressed
     transit_times: float = RECTANGLE_TRANSIT_TIMES   # its loading rate unless told
 
 
@@ -379,7 +384,8 @@ SCENE_KEYS = {k.name: k for k in (
     SceneKeys("tension", ("tensile_strength_MPa", "youngs_modulus_GPa", "poisson_ratio"),
               grips=True),
     SceneKeys("bending", ("flexural_strength_MPa",), beam=True,
-              transit_times=BENDING_TRANSIT_TIMES))}
+              transit_times=BENDING_TRANSIT_TIMES),
+    SceneKeys("biaxial", ("peak_stress_MPa",), platen_friction=True, lateral=True))}
 SCENES = tuple(SCENE_KEYS)        # the lab tests (scene.py)
 # what a target may name and must, per scene: the Brazilian test needs its two, a compression
 # test any one or more of its four
@@ -391,7 +397,7 @@ TARGET_DOCS = {
     "peak_load_kN": "the splitting load (the maximum load)",
     "peak_displacement_mm": "the displacement at the peak, in target.displacement's reading",
     "lateral_expansion_mm": "the horizontal diameter's change at mid-height, at the peak",
-    "peak_stress_MPa": "compression: the UCS",
+    "peak_stress_MPa": "compression: the UCS; biaxial: the peak axial stress",
     "axial_strain_at_peak": "compression: the gauge strain at the peak",
     "youngs_modulus_GPa": "compression or tension: the secant modulus to half the peak",
     "poisson_ratio": "compression or tension: lateral over axial strain to half the peak",

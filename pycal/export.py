@@ -235,6 +235,8 @@ def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, see
     test = splitting_or_first(study)
     spec = replace(test.specimen, seed=seed, ensemble=1,
                    thickness_mm=outline.get("thickness") or test.specimen.thickness_mm)
+    if outline.get("radii"):
+        spec = replace(spec, radius_min_mm=outline["radii"][0], radius_max_mm=outline["radii"][1])
     polygon = outline.get("polygon")
     if "disc" in outline:
         spec = replace(spec, diameter_mm=outline["disc"], width_mm=None, height_mm=None)
@@ -272,7 +274,24 @@ def specimen_files(summary: dict, study: Study, folder: Path, outline: dict, see
                                          float(packing.r_m.min()))}
 
 
-def write_specimen(folder: Path, out: Path, outline: dict, seed: int, force: bool) -> list[Path]:
-    """`pycal specimen`: the user's outline, bonded at the calibration's rules, into `out`."""
+def radii_warning(study: Study, radii: tuple | None) -> str:
+    """'' at the calibrated radii; else why the set may not hold at `radii` (mm)."""
+    s = splitting_or_first(study).specimen
+    if radii is None or (radii[0] == s.radius_min_mm and radii[1] == s.radius_max_mm):
+        return ""
+    return (f"radii {radii[0]:g}-{radii[1]:g} mm are not the calibrated {s.radius_min_mm:g}-"
+            f"{s.radius_max_mm:g} mm: a set holds at its radii (at c35-joint's estimate a "
+            "packing 2 times finer is 16 % weaker in splitting, 20 % in compression; "
+            "docs/limits.md)")
+
+
+def write_specimen(folder: Path, out: Path, outline: dict, seed: int, force: bool
+                   ) -> tuple[list[Path], str]:
+    """`pycal specimen`: the user's outline, bonded at the calibration's rules, into `out`;
+    and the warning its radii call for ('' at the calibrated radii)."""
     summary, study = calibrated(folder, force)
-    return _write(out, specimen_files(summary, study, folder, outline, seed))
+    radii = outline.get("radii")
+    if radii is not None and radii[0] > radii[1]:
+        raise StudyError("--radii", "radii", f"{radii[0]:g} {radii[1]:g}: the smaller first")
+    return _write(out, specimen_files(summary, study, folder, outline, seed)), radii_warning(
+        study, radii)

@@ -24,6 +24,11 @@ from .study import Study
 BATCH_PACKINGS = 4        # sequential verification and hold-out add packings four at a time
 
 
+class CalibrationStopped(RuntimeError):
+    """A valid study whose calibration cannot reach its target (exit 1, not 2): where it
+    stopped and why. The runs so far stay in the store; `Calibration.lab.history` holds them."""
+
+
 class Lab:
     def __init__(self, study: Study, store: Store, workers=None, scheduler=None):
         self.study, self.store = study, store

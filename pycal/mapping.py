@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bending, compression, tension
+from . import __version__, bending, biaxial, compression, tension
 from .curve import read_curve
 from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
 from .run import execute
@@ -378,7 +378,7 @@ def _lattice_packing(columns: int, rows: int, radius: float) -> Packing:
 
 
 def _rectangle_study(scene: str, packing: Packing, micro: Microparameters, speed_m_s: float,
-                     max_mm: float, **loading) -> Study:
+                     max_mm: float, local_damping: float = 0.7, **loading) -> Study:
     """A rectangle scene's study for a hand-made packing, at one set bearing speed."""
     return Study(
         path=Path("mapping"), name=f"{scene}-check", scene=scene,
@@ -388,7 +388,7 @@ def _rectangle_study(scene: str, packing: Packing, micro: Microparameters, speed
                           radius_max_mm=float(packing.r_m.max()) * 1e3),
         loading=Loading(platens="flat", platen_speed_m_s=speed_m_s, fast_factor=1.0,
                         max_displacement_mm=max_mm, **loading),
-        numerics=replace(Numerics(), local_damping=0.7, output_every=200),
+        numerics=replace(Numerics(), local_damping=local_damping, output_every=200),
         initial=micro)
 
 
@@ -449,6 +449,47 @@ def tension_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
     return [Check("tension lattice, kn_ks 1: E = sqrt(3) E_c", figures["youngs_modulus_GPa"],
                   e_ratio * micro.E_c, "GPa"),
             Check("tension lattice, kn_ks 1: nu = 0", figures["poisson_ratio"], nu, "-")]
+
+
+def biaxial_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
+                    radius=1.0e-3, lateral_MPa=5.0, strain=2e-5) -> list[Check]:
+    """The compression lattice in the biaxial scene under a lateral stress p, lubricated
+    platens, unbreakable bonds, against plane-stress elasticity with the E and nu the
+    compression scene reads off the same lattice: held at its ends by the platens (axial strain
+    about 0), the lattice carries an axial stress nu p + E eps_axial on the platens and shortens
+    sideways by (p - nu sigma_axial) / E (the curve extrapolated to the platens' start), and the
+    sides hold p."""
+    micro = replace(micro, sigma_c=1e6, tau_c=1e6)
+    packing = _lattice_packing(columns, rows, radius)
+    steps, height = 40000, packing.height_m
+    dt = _lattice_dt(micro, radius)
+    speed = strain * height / (steps * dt)
+    # no local damping in either scene: Cundall's, at the other lattice checks' 0.7, set a
+    # perfect lattice ringing until it flew apart (at kn_ks 2.5 in the compression scene, and
+    # under the side forces at kn_ks 1, 800 steps into the ramp); the bonds' own damping is
+    # left, and the ringing averages out of the lines fitted below
+    uniaxial = _run_scene(folder / "compression", _rectangle_study(
+        "compression", packing, micro, 10 * speed, 10 * strain * height * 1e3,
+        local_damping=0.0, platen_friction=0.0), packing, compression)
+    section_m2 = (2 * columns - 1) * radius * THICKNESS_M   # as compression_lattice's
+    figures = compression.elastic_figures(uniaxial, section_m2)
+    e_pa, nu = figures["youngs_modulus_GPa"] * 1e9, figures["poisson_ratio"]
+    curve = _run_scene(folder / "biaxial", _rectangle_study(
+        "biaxial", packing, micro, speed, strain * height * 1e3, local_damping=0.0,
+        platen_friction=0.0, lateral_stress_MPa=lateral_MPa), packing, biaxial)
+    # the axial stress and the lateral strain at the platens' start: lines through the curve
+    # (the platens close by 2e-5 of the height), read at 0
+    start = [np.polyval(np.polyfit(curve[:, 0], curve[:, k], 1), 0.0) for k in (1, 5, 6)]
+    axial_pa, axial, lateral = start[0] * 1e3 / section_m2, start[1], start[2]
+    p = lateral_MPa * 1e6
+    # plane stress, compressive stresses and shortening positive: the platens' contacts let
+    # the lattice lengthen a little (axial < 0), which relieves the axial stress by E axial
+    return [Check("biaxial lattice: axial stress nu p + E axial strain", float(axial_pa),
+                  nu * p + e_pa * axial, "Pa"),
+            Check("biaxial lattice: lateral strain -(p - nu axial stress) / E", float(lateral),
+                  -(p - nu * axial_pa) / e_pa, "-"),
+            Check("biaxial lattice: the sides hold p", float(np.mean(0.5 * (
+                curve[:, 7] + curve[:, 8]))), lateral_MPa, "MPa")]
 
 
 def beam_midspan_stiffness(e_pa: float, nu: float, depth_m: float, span_m: float,
@@ -525,4 +566,4 @@ def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3)
 # every check, in the order of docs/model.md's table (benchmarks/mapping_checks.py prints them all)
 ALL_CHECKS = (pull_pair, shear_pair, bend_pair, pull_bend_pair, press_pair, slide_pair,
               press_wall, press_strip, lattice_strip, tension_chains, tension_lattice,
-              bending_lattice)
+              bending_lattice, biaxial_lattice)

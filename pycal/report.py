@@ -535,6 +535,7 @@ def _finish_report(out, folder: Path, lines: list[str], plotted: tuple,
     if summary.get("predictions"):
         lines = [*lines, "", predictions_markdown(summary["predictions"], plotted)]
     (folder / "report.md").write_text("\n".join(lines))
+    (folder / ESTIMATE_NAME).write_text(estimate_snippet(summary, out.study.name))
     summary = {**summary, **(figures or {}), "objective_check": misfit(
         {r: out.best.result[r] for r in out.judge.responses}, out.judge.target,
         out.study.calibration.objective)}
@@ -547,6 +548,29 @@ def _finish_report(out, folder: Path, lines: list[str], plotted: tuple,
                                                              "valid_fraction", "run_dir")}}
                    for s in out.history], fh, indent=2)
     return folder / "report.md"
+
+
+ESTIMATE_NAME = "estimate.yaml"      # the estimate as a study's initial: section
+
+
+def estimate_snippet(summary: dict, name: str) -> str:
+    """The estimate as a study's `initial:` section, ready to paste (each value to 6 digits,
+    its unit and 95 % interval, or why it has none, as a comment)."""
+    state = "converged" if summary["converged"] else "NOT converged"
+    lines = [f"# pycal: the estimate of study {name} ({state}; calibration "
+             f"{summary.get('calibration_key', '-')}), to paste into a study's initial:",
+             "initial:"]
+    for p in shown_parameters(summary["estimate"], summary["interval"]):
+        iv = summary["interval"].get(p)
+        why = (f"95 % interval [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed"
+               if p not in summary["interval"] else "not identified"
+               if not summary["identified"].get(p, True) else "no interval")
+        lines.append(f"  {p}: {summary['estimate'][p]:.6g}    # {PARAMETER_UNITS[p] or '-'}, "
+                     f"{why}")
+    if summary.get("compliance", {}).get("mode") == "fit":
+        lines.append(f"# the fitted machine compliance, for the splitting test's loading: "
+                     f"machine_compliance_mm_per_kN: {summary['compliance']['mm_per_kN']:.6g}")
+    return "\n".join(lines) + "\n"
 
 
 def compliance_text(compliance: dict) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import bending, brazilian, compression, render, tension
+from . import bending, biaxial, brazilian, compression, render, tension
 from .declarations import SCENE_KEYS
 from .study import Study, unit_key
 
@@ -74,7 +74,7 @@ COMPRESSION = Scene(
         "MAX_DISPLACEMENT_OVER_HEIGHT",
         "GAUGE_AT", "GAUGE_HALF_BAND_OVER_RMAX", "SIDE_DEPTH_OVER_RMAX", "SPLIT_POISSON",
         "SIDE_HALF_HEIGHT_RATIO", "BOX_MARGIN_OVER_HEIGHT", "GAUGE_DAMAGE_SHARE")},
-    templates=(compression.TEMPLATE, *SHARED_TEMPLATES),
+    templates=(compression.TEMPLATE, "platen_travel.lmp.j2", *SHARED_TEMPLATES),
     failed_early=compression.split_open, peak_text=compression.peak_text,
     ensemble_text=compression.ensemble_text)
 TENSION = Scene(
@@ -105,7 +105,18 @@ BENDING = Scene(
     templates=(bending.TEMPLATE, *SHARED_TEMPLATES), peak_text=bending.peak_text,
     ensemble_text=bending.ensemble_text,
     abscissa=("deflection_mm", "mid-span deflection (mm)"))
-SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION, BENDING)}
+BIAXIAL = Scene(
+    name="biaxial", deck_name=biaxial.DECK_NAME, template=biaxial.TEMPLATE,
+    render=biaxial.render_deck, curve_columns=biaxial.CURVE_COLUMNS,
+    read_result=biaxial.read_result,
+    quantities=("peak_load_kN", "peak_displacement_mm", "peak_stress_MPa",
+                "axial_strain_at_peak", "lateral_stress_MPa", "coordination"),
+    constants={**COMPRESSION.constants, **{k: getattr(biaxial, k) for k in (
+        "RAMP_TRANSIT_TIMES", "HOLD_TRANSIT_TIMES", "FACE_BIN_OVER_RMIN", "LATERAL_HOLD_SHARE")}},
+    templates=(biaxial.TEMPLATE, *COMPRESSION.templates),
+    failed_early=compression.split_open, peak_text=biaxial.peak_text,
+    ensemble_text=biaxial.ensemble_text)
+SCENES = {s.name: s for s in (BRAZILIAN, COMPRESSION, TENSION, BENDING, BIAXIAL)}
 
 
 def scene_of(study: Study) -> Scene:

@@ -141,10 +141,13 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
                 raise StudyError(file, f"specimen.{key}", "a Brazilian test is a disc "
                                  "(diameter_mm): give scene: compression for a rectangle")
         if loading.platen_friction is not None:
-            raise StudyError(file, "loading.platen_friction", "only the compression scene "
-                             "takes it (the Brazilian bearings' friction is mu)")
+            raise StudyError(file, "loading.platen_friction", "only the compression and "
+                             "biaxial scenes take it (the Brazilian bearings' friction is mu)")
     if not keys.grips and loading.grip_length_mm is not None:
         raise StudyError(file, "loading.grip_length_mm", "only the tension scene has grips")
+    if not keys.lateral and loading.lateral_stress_MPa is not None:
+        raise StudyError(file, "loading.lateral_stress_MPa", "only the biaxial scene presses "
+                         "its sides")
     if not keys.beam and specimen.depth_mm is not None:
         raise StudyError(file, "specimen.depth_mm", "only the bending scene's beam has a depth")
     if keys.splitting:

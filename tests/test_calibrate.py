@@ -206,7 +206,7 @@ def test_jump_scales_the_strengths_then_raises_tau_c_onto_the_constraint():
     """A jump point (strengths x 0.25, E_c x 0.5), then the projection onto C35's
     `tau_c - sigma_c >= 100`: the nearest point in relative change with sigma_c weighted 100,
     worked out by hand with a Lagrange multiplier."""
-    from pycal.calibrate import jump_point
+    from pycal.jump_runs import jump_point
 
     study = load_study(C35)
     x = {"E_c": 10.0, "kn_ks": 1.0, "mu": 1.24, "sigma_c": 60.0, "tau_c": 180.0, "beta": 1.0}
@@ -232,7 +232,7 @@ def test_the_jump_moves_only_parameters_with_a_step(tmp_path):
     """decks/quick steps E_c and sigma_c only: a jump point (strengths x 2, E_c x 0.5) doubles
     sigma_c and halves E_c, and tau_c, which has no step, keeps its value to the bit; given a
     step, tau_c doubles with sigma_c."""
-    from pycal.calibrate import jump_point
+    from pycal.jump_runs import jump_point
 
     raw = yaml.safe_load((SMALL.parent.parent / "quick" / "study.yaml").read_text())
     x = {"E_c": 9.0, "kn_ks": 1.0, "mu": 1.0, "sigma_c": 30.0, "tau_c": 45.0, "beta": 1.0}

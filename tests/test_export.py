@@ -9,7 +9,9 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from pycal.scene import scene_of
 from pycal.specimen import build_packing
@@ -23,7 +25,8 @@ from .test_calibrate import _tiny_quick
 SCENES = {"brazilian": ("quick", ["--disc", "30"]),
           "compression": ("small-compression", ["--rectangle", "20", "40"]),
           "tension": ("small-tension", ["--rectangle", "20", "40"]),
-          "bending": ("small-bending", ["--rectangle", "80", "20"])}
+          "bending": ("small-bending", ["--rectangle", "80", "20"]),
+          "biaxial": ("small-biaxial", ["--rectangle", "20", "40"])}
 
 
 @pytest.fixture(scope="module")
@@ -165,3 +168,42 @@ def test_a_bad_polygon_file_is_one_line_and_exit_2(tmp_path):
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert str(bad) in proc.stderr and "line 2" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_finished_calibration_writes_its_estimate_as_a_study_s_initial(calibration, tmp_path):
+    """estimate.yaml, pasted over a study's initial:, validates and holds the summary's
+    estimate to its 6 digits."""
+    summary = json.loads((calibration / "summary.json").read_text())
+    snippet = yaml.safe_load((calibration / "estimate.yaml").read_text())
+    raw = yaml.safe_load((ROOT / "decks" / "quick" / "study.yaml").read_text())
+    raw["initial"] = snippet["initial"]
+    path = tmp_path / "pasted" / "study.yaml"
+    path.parent.mkdir()
+    path.write_text(yaml.safe_dump(raw))
+    pasted = load_study(path).initial.as_dict()
+    assert set(snippet["initial"]) == {"E_c", "kn_ks", "mu", "sigma_c", "tau_c", "beta"}
+    for p in snippet["initial"]:
+        # %.6g rounds to half a unit of the 6th digit: 5e-6 of the value at most
+        assert pasted[p] == pytest.approx(summary["estimate"][p], rel=5e-6), p
+
+
+def test_a_specimen_at_other_radii_warns_and_is_built_at_them(calibration, tmp_path):
+    """--radii builds the outline at those radii (the data file's diameters say so) and warns
+    in one line; at the calibrated radii it is silent."""
+    out = pycal("specimen", calibration, "-o", tmp_path / "fine", "--rectangle", "20", "40",
+                "--radii", "0.5", "1.0", check=True)
+    assert out.stderr.count("\n") == 1 and "pycal: warning: radii 0.5-1 mm are not the " \
+        "calibrated" in out.stderr
+    atoms = _section((tmp_path / "fine" / "specimen.data").read_text(), "Atoms")
+    diameters = [float(line.split()[3]) for line in atoms.splitlines()]
+    # radii drawn in 0.5-1 mm: no diameter above 2 mm, and the trimming of the jammed
+    # packing's overlaps shrinks a few (measured: the smallest 0.937 mm), never to 0.9 mm;
+    # the calibrated radii (decks/quick's 0.75-1.5 mm) would put the median near 2.25 mm
+    assert 0.9e-3 <= min(diameters) and max(diameters) <= 2.0e-3 + 1e-12
+    assert np.median(diameters) == pytest.approx(1.5e-3, rel=0.05)
+    summary = json.loads((calibration / "summary.json").read_text())
+    study = load_study(summary["study"])
+    r = study.specimen
+    same = pycal("specimen", calibration, "-o", tmp_path / "same", "--rectangle", "20", "40",
+                 "--radii", f"{r.radius_min_mm:g}", f"{r.radius_max_mm:g}", check=True)
+    assert same.stderr == ""

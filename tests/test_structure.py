@@ -6,6 +6,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from pycal.declarations import SCENE_KEYS
+
 PACKAGE = Path(__file__).resolve().parent.parent / "pycal"
 
 
@@ -59,8 +61,9 @@ def test_run_sweep_and_calibrate_reach_a_scene_only_through_scene_py():
 # a scene's room: its module (deck, laws, reading, validity, words) and scene.py, which holds
 # every room behind the Scene interface; a scene's declarations (what a study of it may say)
 # are declarations.SCENE_KEYS, read by the validation without branching on a name
-ROOMS = {"brazilian", "compression", "tension", "bending", "scene"}
-SCENE_NAMES = {"brazilian", "compression", "tension", "bending"}
+# (read off the registry, so a new scene's name is caught the day it is declared)
+SCENE_NAMES = set(SCENE_KEYS)
+ROOMS = {*SCENE_NAMES, "scene"}
 
 
 def _names(node) -> set:

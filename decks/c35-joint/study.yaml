@@ -133,3 +133,43 @@ predict:
     target:
       flexural_strength_MPa: 4.84    # max{(1.6 - h / 1000) f_ctm; f_ctm}, h = 50 mm
       source: "EN 1992-1-1 3.1.8 (3.23): (1.6 - 0.05) x 3.12"
+  # Biaxial compression: the compression test's rectangle, its two sides held at a lateral
+  # stress p while the platens close (scene: biaxial), against Kupfer, Hilsdorf and Ruesch's
+  # envelope (1969; as fitted by Kupfer and Gerstle 1973: sigma_1 = f_c (1 + 3.65 a) / (1 + a)^2,
+  # a = sigma_2 / sigma_1) at the lab's f_c = 38.5 MPa: docs/model.md "The biaxial scene".
+  biaxial_p3.85:
+    scene: biaxial
+    specimen:                  # the compression test's rectangle and packings' rules
+      width_mm: 50
+      height_mm: 100
+      thickness_mm: 50
+      radius_min_mm: 1.0
+      radius_max_mm: 2.0
+      porosity: 0.16
+      density_kg_m3: 2400
+      seed: 1
+      ensemble: 4
+    loading:
+      drop_fraction: 0.3
+      lateral_stress_MPa: 3.85       # 0.1 f_c
+    target:
+      peak_stress_MPa: 43.03         # a = 0.089 on the envelope
+      source: "Kupfer, Hilsdorf and Ruesch (1969), envelope of Kupfer and Gerstle (1973) at f_c 38.5 MPa"
+  biaxial_p9.25:
+    scene: biaxial
+    specimen:
+      width_mm: 50
+      height_mm: 100
+      thickness_mm: 50
+      radius_min_mm: 1.0
+      radius_max_mm: 2.0
+      porosity: 0.16
+      density_kg_m3: 2400
+      seed: 1
+      ensemble: 4
+    loading:
+      drop_fraction: 0.3
+      lateral_stress_MPa: 9.25       # 0.24 f_c
+    target:
+      peak_stress_MPa: 46.25         # a = 0.2 on the envelope (1.20 f_c)
+      source: "Kupfer, Hilsdorf and Ruesch (1969), envelope of Kupfer and Gerstle (1973) at f_c 38.5 MPa"
