@@ -27,7 +27,9 @@ def reading(run: Path) -> tuple[int, float, int] | None:
         return None
     curve = np.loadtxt(run / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
     cracks = np.loadtxt(run / "cracks.csv", delimiter=",", skiprows=1, ndmin=2)
-    peak_mm = result["peak_displacement_mm"]
+    # the peak's sample (its load is the result's), at the bearings' travel the crack map
+    # counts in (a splitting result's displacement may be the crosshead's, compliance added)
+    peak_mm = float(curve[int(np.argmin(np.abs(curve[:, 1] - result["peak_load_kN"]))), 0])
     before = int(np.sum(cracks[:, 2] <= peak_mm)) if len(cracks) else 0
     if not len(cracks):
         return before, float("nan"), result.get("bonds") or 0
