@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pycal import render
+from pycal import brazilian
 from pycal.ensemble import member, seeds
 from pycal.execution import run_studies
 from pycal.scene import BRAZILIAN
@@ -42,11 +42,11 @@ def _loading(**changes):
 # is rendered (in this process: the pool's threads only start LAMMPS); the scene's copy of it
 # is in the run key
 CUTS = {
-    "default (factor 0.5)": (lambda s: s, render.STRIP_BINS),
-    "timestep factor 0.6": (_numerics(timestep_factor=0.6), render.STRIP_BINS),
-    "timestep factor 0.7": (_numerics(timestep_factor=0.7), render.STRIP_BINS),
-    "transit times 30": (_loading(transit_times=30.0), render.STRIP_BINS),
-    "stop at 20 % drop": (_loading(drop_fraction=0.2), render.STRIP_BINS),
+    "default (factor 0.5)": (lambda s: s, brazilian.STRIP_BINS),
+    "timestep factor 0.6": (_numerics(timestep_factor=0.6), brazilian.STRIP_BINS),
+    "timestep factor 0.7": (_numerics(timestep_factor=0.7), brazilian.STRIP_BINS),
+    "transit times 30": (_loading(transit_times=30.0), brazilian.STRIP_BINS),
+    "stop at 20 % drop": (_loading(drop_fraction=0.2), brazilian.STRIP_BINS),
     "strip bins 4": (lambda s: s, 4),
     "timestep factor 0.6, strip bins 4": (_numerics(timestep_factor=0.6), 4),
 }
@@ -54,14 +54,14 @@ CUTS = {
 
 def run_cut(name: str, study, store, workers: int) -> list[dict]:
     change, bins = CUTS[name]
-    kept, render.STRIP_BINS = render.STRIP_BINS, bins
+    kept, brazilian.STRIP_BINS = brazilian.STRIP_BINS, bins
     BRAZILIAN.constants["STRIP_BINS"] = bins
     try:
         cut = change(study)
         return run_studies([member(cut, k) for k in seeds(cut)], store, workers=workers,
                            progress=False)
     finally:
-        render.STRIP_BINS = BRAZILIAN.constants["STRIP_BINS"] = kept
+        brazilian.STRIP_BINS = BRAZILIAN.constants["STRIP_BINS"] = kept
 
 
 def main() -> None:

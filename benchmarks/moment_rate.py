@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from pycal import compression, render
+from pycal import brazilian, compression
 from pycal.execution import run_studies
 from pycal.store import Store
 from pycal.study import load_study
@@ -29,7 +29,7 @@ def main(workers: int = 1) -> None:
     print("|---|---:|---:|---:|---:|---:|---:|---|---|")
     for (_, beta, seed, study), r in zip(cases, results, strict=True):
         if study.scene == "brazilian":
-            expected, travel = render.expected_peak_mm(study), r.get("platen_displacement_mm")
+            expected, travel = brazilian.expected_peak_mm(study), r.get("platen_displacement_mm")
             strength = r.get("splitting_strength_MPa")
         else:
             expected, travel = compression.expected_peak_mm(study), r.get("peak_displacement_mm")

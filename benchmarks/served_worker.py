@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from pycal import run
-from pycal.render import render_deck
+from pycal.brazilian import DECK_NAME, render_deck
 from pycal.specimen import load_packing
 from pycal.study import load_study
 
@@ -35,7 +35,7 @@ def one_round(folders: list[Path], served: bool) -> tuple[float, float]:
     cpu, start = _children_cpu_s(), time.perf_counter()
     for folder in folders:
         if served:
-            run.execute(folder, 600.0)
+            run.execute(folder, 600.0, DECK_NAME)
         else:
             subprocess.run([sys.executable, "-m", "pycal.worker", str(folder), "in.brazilian"],
                            check=True, timeout=600)

@@ -22,10 +22,10 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from .brazilian import DECK_NAME, render_deck
 from .curve import read_curve
 from .execution import run_studies
 from .lammps_env import lmp_executable
-from .render import render_deck
 from .specimen import load_packing
 from .store import Store, state_hash
 from .study import Study
@@ -111,7 +111,7 @@ def overhead(study: Study, store: Store, folder: Path, repeats: int = 3) -> dict
     served = []
     for _ in range(repeats + 1):
         start = time.perf_counter()
-        execute(deck, study.numerics.wall_limit_s)
+        execute(deck, study.numerics.wall_limit_s, DECK_NAME)
         served.append(time.perf_counter() - start)
     median = {"lmp_s": statistics.median(lmp), "pycal_s": statistics.median(served[1:]),
               "one_shot_s": statistics.median(one_shot)}

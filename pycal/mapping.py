@@ -40,8 +40,9 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, bending, biaxial, compression, tension
+from .brazilian import strip_bins
 from .curve import read_curve
-from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, strip_bins, write_deck
+from .render import BONDS_NAME, MAPPING_TEMPLATE, data_tables, write_deck
 from .run import execute
 from .specimen import Packing, bond_coeff_rows, bond_types, strength_weights
 from .study import Loading, Microparameters, Numerics, Specimen, Strip, Study

@@ -35,10 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .brazilian import with_displacement
 from .curve import read_curve, work_J
 from .lammps_env import lammps_info
-from .render import DECK_NAME, template_hash
+from .render import template_hash
 from .scene import scene_of
 from .specimen import Packing, bond_types, estimated_particles, load_packing, specimen_hash
 from .store import Store, state_hash
@@ -160,7 +159,7 @@ def _stop_idle() -> None:
         worker.stop()
 
 
-def execute(folder: Path, wall_limit_s: float, deck: str = DECK_NAME) -> tuple[str, str]:
+def execute(folder: Path, wall_limit_s: float, deck: str) -> tuple[str, str]:
     """Run `deck` in `folder` on a served worker: (outcome, message), outcome one of done,
     error (LAMMPS raised), failed, killed, timeout."""
     folder = Path(folder)
@@ -396,8 +395,8 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
     key = run_key(study)
     stored = store.load(key)
     if stored is not None:
-        return with_displacement({**stored, "run_dir": str(store.path(key)), "cached": True},
-                                 study)
+        return scene_of(study).as_read({**stored, "run_dir": str(store.path(key)),
+                                        "cached": True}, study)
     packing = packing or load_packing(study.specimen, store.root)
     scratch = store.scratch(key)
     scene = scene_of(study)
@@ -440,7 +439,7 @@ def run_study(study: Study, store: Store | None = None, *, packing: Packing | No
         store.discard(scratch)
         # stopped before its end: the partial curve's maximum is no peak, so it reads nothing
         unread = {q: None for q in scene.quantities if q != "coordination"}
-        return with_displacement({**result, **unread, "status": "failed" if status == "killed"
-                                  else status, "run_dir": None, "cached": False}, study)
+        return scene.as_read({**result, **unread, "status": "failed" if status == "killed"
+                              else status, "run_dir": None, "cached": False}, study)
     final = store.commit(scratch, key, result)
-    return with_displacement({**result, "run_dir": str(final), "cached": False}, study)
+    return scene.as_read({**result, "run_dir": str(final), "cached": False}, study)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import bending, biaxial, brazilian, compression, render, tension
+from . import bending, biaxial, brazilian, compression, tension
 from .declarations import SCENE_KEYS
 from .study import Study, unit_key
 
@@ -38,6 +38,8 @@ class Scene:
     abscissa: tuple = ("displacement_mm", "platens' travel (mm)")
     # (study) -> the displacement a run's curve plot reads and the compliance it adds
     reading: Callable = lambda study: ("platens", 0.0)
+    # (result, study) -> the result in the displacement the lab read (a stored run's too)
+    as_read: Callable = lambda result, study: result
 
     @property
     def splitting(self) -> bool:
@@ -56,12 +58,12 @@ BRAZILIAN = Scene(
     quantities=("peak_load_kN", "peak_displacement_mm", "splitting_strength_MPa",
                 "platen_displacement_mm", "specimen_displacement_mm", "lateral_expansion_mm",
                 "initial_slope_kN_per_mm", "coordination"),
-    constants={k: getattr(render, k) for k in (
+    constants={k: getattr(brazilian, k) for k in (
         "PEAK_LAW", "LOAD_LAW", "BETA_EXPONENT", "MAX_DISPLACEMENT_OVER_EXPECTED",
         "MAX_DISPLACEMENT_OVER_DIAMETER", "STRIP_BINS", "END_DEPTH_OVER_RMAX",
         "END_HALF_WIDTH_RATIO", "SNAPSHOTS_PER_OUTPUT")},
     templates=(brazilian.TEMPLATE, "strip.lmp.j2", *SHARED_TEMPLATES),
-    reading=brazilian.reading)
+    reading=brazilian.reading, as_read=brazilian.with_displacement)
 COMPRESSION = Scene(
     name="compression", deck_name=compression.DECK_NAME, template=compression.TEMPLATE,
     render=compression.render_deck, curve_columns=compression.CURVE_COLUMNS,

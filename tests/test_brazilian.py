@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pycal.brazilian import judge_again, validity_rules
-from pycal.render import strip_indentation_mm
+from pycal.brazilian import judge_again, strip_indentation_mm, validity_rules
 from pycal.run import run_study
 from pycal.store import Store
 from pycal.study import load_study

@@ -279,7 +279,7 @@ def test_a_served_run_is_the_one_shot_worker_s_bit_for_bit(tmp_path, store):
     one_shot = (deck / "curve.txt").read_bytes()
     assert one_shot == (first / "curve.txt").read_bytes()
     (deck / "curve.txt").unlink()
-    assert run_module.execute(deck, 300.0)[0] == "done"
+    assert run_module.execute(deck, 300.0, "in.brazilian")[0] == "done"
     assert (deck / "curve.txt").read_bytes() == one_shot
 
 

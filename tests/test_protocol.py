@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pycal.render import render_deck
+from pycal.brazilian import render_deck
 from pycal.run import run_study
 from pycal.specimen import load_packing
 from pycal.store import Store

@@ -7,16 +7,8 @@ import re
 import jinja2
 import pytest
 
-from pycal.render import (
-    BONDS_NAME,
-    DATA_NAME,
-    DECK_NAME,
-    SHIPPED_TEMPLATES,
-    deck_context,
-    environment,
-    num,
-    render_deck,
-)
+from pycal.brazilian import DECK_NAME, deck_context, render_deck
+from pycal.render import BONDS_NAME, DATA_NAME, SHIPPED_TEMPLATES, environment, num
 from pycal.scene import scene_of
 from pycal.specimen import load_packing
 from pycal.study import load_study
@@ -82,14 +74,14 @@ def test_the_loading_rate_law_follows_the_moment_factor_and_is_unchanged_at_1():
     s = sigma_c beta^-0.25 (splitting; strips add their indentation under 0.5 s D t), and the
     rectangle's strain 1.9 g sigma_c / E_c with g = beta^-0.75, at most 0.8 tau_c / sigma_c and
     at least 1. By hand for the small disc (D 30 mm, bare jaws) and rectangle (H 40 mm)."""
-    from pycal import compression, render
+    from pycal import brazilian, compression
 
     root = SMALL.parent.parent
     disc = load_study(root / "small" / "study.yaml")
     rect = load_study(root / "small-compression" / "study.yaml")
     for beta, gain_s in ((1.0, 1.0), (0.5, 0.5 ** -0.25), (0.1, 0.1 ** -0.25)):
         x = {"E_c": 3.0, "sigma_c": 10.0, "tau_c": 110.0, "beta": beta}
-        assert render.expected_peak_mm(disc.with_microparameters(**x)) == pytest.approx(
+        assert brazilian.expected_peak_mm(disc.with_microparameters(**x)) == pytest.approx(
             2.1 * 30 * 10.0 * gain_s / 3000.0, rel=1e-12)
     for beta, tau, gain_c in ((1.0, 110.0, 1.0), (0.5, 110.0, 0.5 ** -0.75),
                               (0.1, 110.0, 0.1 ** -0.75),     # 5.62 < 0.8 x 11 = 8.8

@@ -54,8 +54,8 @@ def test_the_cycle_finder_finds_a_constructed_circle():
 
 def test_run_sweep_and_calibrate_reach_a_scene_only_through_scene_py():
     graph = imports()
-    for module in ("run", "sweep", "calibrate", "ensemble", "execution", "joint"):
-        assert "compression" not in graph[module], module
+    for module in ("run", "sweep", "calibrate", "ensemble", "execution", "joint", "render"):
+        assert not graph[module] & SCENE_NAMES, module
 
 
 # a scene's room: its module (deck, laws, reading, validity, words) and scene.py, which holds
