@@ -207,3 +207,42 @@ def test_a_specimen_at_other_radii_warns_and_is_built_at_them(calibration, tmp_p
     same = pycal("specimen", calibration, "-o", tmp_path / "same", "--rectangle", "20", "40",
                  "--radii", f"{r.radius_min_mm:g}", f"{r.radius_max_mm:g}", check=True)
     assert same.stderr == ""
+
+
+@pytest.mark.slow
+def test_a_user_deck_on_pycal_s_files_gives_pycal_s_own_curve(calibration, tmp_path):
+    """pycal's compression deck, rewritten as a user's: its microparameters and its
+    interactions replaced by `include material.lmp` after read_data, on `pycal specimen`'s
+    files for the scene's 20 x 40 mm outline. Run with plain lmp, it writes pycal's own curve
+    to round-off."""
+    import subprocess
+
+    from pycal.lammps_env import lmp_command
+
+    user = tmp_path / "user"
+    pycal("specimen", calibration, "-o", user, "--rectangle", "20", "40", check=True)
+    summary = json.loads((calibration / "summary.json").read_text())
+    study = load_study(ROOT / "decks" / "small-compression" / "study.yaml").with_microparameters(
+        **summary["estimate"])
+    own = tmp_path / "pycal"
+    scene_of(study).render(study, build_packing(study.specimen), own)
+    deck = (own / "in.compression").read_text()
+    cut = [deck.index(f"# ---- {name}") for name in (
+        "microparameters", "loading", "set-up", "derived coefficients", "platens")]
+    head, loading, setup, rest = (deck[: cut[0]], deck[cut[1]: cut[2]], deck[cut[2]: cut[3]],
+                                  deck[cut[4]:])
+    (user / "in.user").write_text(head + setup + "include         material.lmp\n\n" + loading
+                                  + rest)
+    for folder, name in ((own, "in.compression"), (user, "in.user")):
+        proc = subprocess.run([lmp_command(), "-in", name], cwd=folder, capture_output=True,
+                              text=True, timeout=600)
+        assert proc.returncode == 0, proc.stdout[-2000:]
+    import numpy as np
+
+    mine, theirs = (np.loadtxt(f / "curve.txt") for f in (user, own))
+    assert mine.shape == theirs.shape and len(mine) > 50
+    # the same discs, bonds and commands; only the box differs (the specimen's margin is not the
+    # scene's), so LAMMPS bins the neighbours otherwise and sums the forces in another order:
+    # measured 1.0e-8 of the peak at most along the curve, 1.8e-9 at the peak itself
+    peak = theirs[:, 1].max()
+    assert np.abs(mine[:, 1] - theirs[:, 1]).max() < 3e-8 * peak
