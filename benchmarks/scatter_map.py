@@ -5,9 +5,9 @@ tension, the 50 mm beam) at its documented estimate, at several scatters, on the
 the splitting strength, each test's CoV and valid fraction (docs/model.md, "The weakest link").
 
     PYCAL_RUNS=/tmp/scatter .venv/bin/python benchmarks/scatter_map.py [--packings 16]
-        [--beams 8] [--rows 0/0.1,0.1667/0.1,0.25/0.1,0.5/0.1,0.25/1]
+        [--beams 8] [--rows 0/0.1,0.1667/0.1,0.25/0.1,0.5/0.1,0.25/1] [--point E_c=2.463,...]
 
-A row is scatter/beta; the rest of the point is POINT.
+A row is scatter/beta; the rest of the point is POINT, or POINT with --point's values.
 """
 
 from __future__ import annotations
@@ -41,9 +41,14 @@ def main() -> None:
     parser.add_argument("--beams", type=int, default=8)
     parser.add_argument("--rows", default="0/0.1,0.1667/0.1,0.25/0.1,0.5/0.1,0.25/1")
     parser.add_argument("--json", help="also write the rows here")
+    parser.add_argument("--point", default="", help="NAME=VALUE,... over POINT")
     args = parser.parse_args()
     joint = load_study(ROOT / "decks" / "c35-joint" / "study.yaml")
-    tests = {**dict(joint.tests), **{n: t for n, t, _ in joint.predictions}}
+    # the four tests the map reads (c35-joint's biaxial predictions are not among them)
+    tests = {n: t for n, t in {**dict(joint.tests), **{n: t for n, t, _ in
+                                                        joint.predictions}}.items() if n in KEYS}
+    point = {**POINT, **{k: float(v) for k, v in (kv.split("=") for kv in args.point.split(",")
+                                                 if kv)}}
     print("| scatter (m) | beta | splitting MPa (CoV, valid) | UCS MPa (CoV, valid) | tension "
           "MPa (CoV, valid) | flexure MPa (CoV, valid) | tension / split | UCS / split | "
           "flexure / split | wall s |")
@@ -51,7 +56,7 @@ def main() -> None:
     rows = []
     for spec in args.rows.split(","):
         scatter, beta = map(float, spec.split("/"))
-        x = {**POINT, "beta": beta, "strength_scatter": scatter}
+        x = {**point, "beta": beta, "strength_scatter": scatter}
         names = list(tests)
         studies = [tests[n].with_microparameters(**x) for n in names]
         counts = [args.beams if n == "flexure" else args.packings for n in names]

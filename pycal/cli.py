@@ -269,8 +269,15 @@ def cmd_init(args) -> int:
     """Write a commented study for the user's tests (starter.py)."""
     from .starter import write_study
 
-    path = write_study(Path(args.study), args.name, args.compression, args.force)
-    print(f"wrote {path}: replace the values marked 'your lab', then `pycal check {path}`")
+    if args.small and args.compression:
+        raise StudyError(args.study, "--small", "writes the small twin alone: give --small or "
+                                                "--compression")
+    path = write_study(Path(args.study), args.name, args.compression, args.force, args.small)
+    if args.small:
+        print(f"wrote {path}: a small twin with a known truth (E_c 8, sigma_c 27), to try: "
+              f"`pycal calibrate {path}`")
+    else:
+        print(f"wrote {path}: replace the values marked 'your lab', then `pycal check {path}`")
     return 0
 
 
@@ -677,6 +684,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", help="the study file to write (e.g. mylab/study.yaml)")
     p.add_argument("--compression", action="store_true",
                    help="a splitting and a compression test of one mix (default: splitting)")
+    p.add_argument("--small", action="store_true",
+                   help="decks/quick's small twin instead, to try the pipeline in about a "
+                        "minute")
     p.add_argument("--name", help="the study's name (default: the folder's or the file's)")
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
     p.set_defaults(func=cmd_init)

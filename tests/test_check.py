@@ -36,6 +36,18 @@ def test_init_writes_the_shipped_study_it_names(tmp_path, flags, deck):
     assert text.count("your lab") >= 6 and "docs/model.md" in text
 
 
+def test_init_small_writes_the_quick_twin_under_the_folder_s_name(tmp_path):
+    path = tmp_path / "tiny" / "study.yaml"
+    pycal("init", path, "--small", check=True)
+    mine, shipped = load_study(path), load_study(ROOT / "decks" / "quick" / "study.yaml")
+    assert mine.name == "tiny"
+    for section in SECTIONS:
+        assert getattr(mine, section) == getattr(shipped, section), section
+    both = pycal("init", tmp_path / "both.yaml", "--small", "--compression")
+    assert both.returncode == 2 and len(both.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "both.yaml").exists()
+
+
 def test_init_refuses_to_overwrite_a_study(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text("name: mine\n")
