@@ -190,7 +190,7 @@ def render_deck(study: Study, packing: Packing, folder: Path) -> dict:
     ctx = deck_context(study, packing)
     key = (packing_digest(packing), study.numerics.bond_types, ctx["specimen_hash"],
            template_hash(), __version__, scatter_seed(study))
-    write_deck(folder, "in.brazilian.j2", ctx, static_key=key,
+    write_deck(folder, TEMPLATE, ctx, static_key=key,
                tables=lambda: data_tables(packing, ctx["bond_type_of"]))
     return ctx
 
