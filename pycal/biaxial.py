@@ -102,15 +102,11 @@ def hold_reason(held: float, set_MPa: float, share: float = LATERAL_HOLD_SHARE) 
 
 def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
                 status: str) -> dict:
-    """Compression's reading and validity, with the lateral stress held at the peak (its
-    elastic figures dropped: under confinement the secant from zero is not the modulus)."""
-    out = compression.read_result(curve, cracks, study, packing, status)
-    out = {k: v for k, v in out.items()
-           if k not in ("youngs_modulus_GPa", "poisson_ratio", "gauge_damage_share")}
-    out["lateral_stress_MPa"] = None
-    if out["peak_load_kN"] is None:
-        return out
-    peak = compression.peak_index(curve, compression.split_from_mm(study))
+    """Compression's reading at the peak and its validity, with the lateral stress held there
+    (no elastic figures: under confinement the secant from zero is not the modulus)."""
+    out, peak = compression.peak_reading(curve, cracks, study, packing, status)
+    if peak is None:
+        return {**out, "lateral_stress_MPa": None}
     out["lateral_stress_MPa"] = held_MPa(curve, peak)
     reason = hold_reason(out["lateral_stress_MPa"], lateral_MPa(study))
     if reason:

@@ -284,29 +284,41 @@ def assess(curve: np.ndarray, cracks: np.ndarray, height_mm: float, status: str,
     return out
 
 
-def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
-                status: str) -> dict:
-    """What a lab reads off the curve and the crack map (cracks' y about the centre)."""
+def peak_reading(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
+                 status: str) -> tuple[dict, int | None]:
+    """What a lab reads at the peak (the strength, the travel, the steadiness, the validity:
+    every scene that loads this rectangle between platens), and the peak's sample (None: no
+    curve)."""
     width, height_m = outline_m(packing)
     section_m2 = width * packing.thickness_m
     empty = {"peak_load_kN": None, "peak_displacement_mm": None, "peak_stress_MPa": None,
-             "axial_strain_at_peak": None, "youngs_modulus_GPa": None, "poisson_ratio": None}
+             "axial_strain_at_peak": None}
     if len(curve) == 0 or not np.all(np.isfinite(curve[:, :2])):
-        return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}
+        return {**empty, **assess(curve, cracks, height_m * 1e3, status, None)}, None
     peak = peak_index(curve, split_from_mm(study))
     steady = steadiness(curve, peak)
-    elastic = elastic_figures(curve, section_m2, peak=peak)
-    damage = gauge_damage_share(curve, cracks, packing, peak=peak)
-    if damage is not None and damage > GAUGE_DAMAGE_SHARE:
-        elastic = {"youngs_modulus_GPa": None, "poisson_ratio": None}
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
         "peak_stress_MPa": float(curve[peak, 1] * 1e3 / section_m2 / 1e6),
-        "axial_strain_at_peak": float(curve[peak, 0] * 1e-3 / height_m),
-        **elastic, "gauge_damage_share": damage, **steady,
+        "axial_strain_at_peak": float(curve[peak, 0] * 1e-3 / height_m), **steady,
         "specimen_width_mm": width * 1e3, "specimen_height_mm": height_m * 1e3,
         **assess(curve, cracks, height_m * 1e3, status, steady["quasi_static"]),
-    }
+    }, peak
+
+
+def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Packing,
+                status: str) -> dict:
+    """What a lab reads off the curve and the crack map (cracks' y about the centre): the
+    peak's figures and the elastic ones below it."""
+    out, peak = peak_reading(curve, cracks, study, packing, status)
+    if peak is None:
+        return {**out, "youngs_modulus_GPa": None, "poisson_ratio": None}
+    width, _ = outline_m(packing)
+    elastic = elastic_figures(curve, width * packing.thickness_m, peak=peak)
+    damage = gauge_damage_share(curve, cracks, packing, peak=peak)
+    if damage is not None and damage > GAUGE_DAMAGE_SHARE:
+        elastic = {"youngs_modulus_GPa": None, "poisson_ratio": None}
+    return {**out, **elastic, "gauge_damage_share": damage}
 
 
 def peak_text(result: dict) -> str:

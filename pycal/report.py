@@ -368,6 +368,17 @@ def _result_lines(out, main_result: dict) -> list[str]:
             f"({summary['wall_s']:.0f} s wall).", ""]
 
 
+def interval_cell(summary: dict, p: str) -> str:
+    """Parameter `p`'s 95 % interval in a calibration's estimate, '[lo, hi]', or why it has
+    none: fixed (never swept), not identified, or its ensemble measured no scatter."""
+    iv = summary["interval"].get(p)
+    if iv:
+        return f"[{iv[0]:.4g}, {iv[1]:.4g}]"
+    if p not in summary["interval"]:
+        return "fixed"
+    return "not identified" if not summary["identified"][p] else "no scatter measured"
+
+
 def _estimate_lines(summary: dict) -> list[str]:
     """The estimate (the Table 4 analogue), what the data pins, the compliance, the tests'
     table and the stiffness a third target would add."""
@@ -375,11 +386,9 @@ def _estimate_lines(summary: dict) -> list[str]:
              "| parameter | unit | initial X0 | after jump | estimate | 95 % interval |",
              "|---|---|---:|---:|---:|---|"]
     for p in shown_parameters(summary["estimate"], summary["interval"]):
-        iv = summary["interval"].get(p)
-        cell = (f"[{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed" if p not in summary["interval"]
-                else "not identified" if not summary["identified"][p] else "no scatter measured")
         lines.append(f"| {p} | {PARAMETER_UNITS[p]} | {summary['jump']['from'][p]:.5g} | "
-                     f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} | {cell} |")
+                     f"{summary['jump']['to'][p]:.5g} | {summary['estimate'][p]:.5g} | "
+                     f"{interval_cell(summary, p)} |")
     lines += ["", "Singular values of the scaled response matrix: "
               f"{', '.join(f'{v:.3g}' for v in summary['singular_values'])}; the data pins "
               f"{'; '.join(summary['pinned_combinations']) or 'nothing'} (step units). "
@@ -561,10 +570,7 @@ def estimate_snippet(summary: dict, name: str) -> str:
              f"{summary.get('calibration_key', '-')}), to paste into a study's initial:",
              "initial:"]
     for p in shown_parameters(summary["estimate"], summary["interval"]):
-        iv = summary["interval"].get(p)
-        why = (f"95 % interval [{iv[0]:.4g}, {iv[1]:.4g}]" if iv else "fixed"
-               if p not in summary["interval"] else "not identified"
-               if not summary["identified"].get(p, True) else "no interval")
+        why = ("95 % interval " if summary["interval"].get(p) else "") + interval_cell(summary, p)
         lines.append(f"  {p}: {summary['estimate'][p]:.6g}    # {PARAMETER_UNITS[p] or '-'}, "
                      f"{why}")
     if summary.get("compliance", {}).get("mode") == "fit":
