@@ -1,14 +1,18 @@
-"""The three-point bending scene: a bonded beam on two rigid supports, loaded at mid-span.
+"""The bending scene: a bonded beam on two rigid supports, loaded at mid-span or at two points.
 
 The room of the flexural test (`scene: bending`): its deck (from `templates/in.bending.j2`),
 the reading of its curve and its validity rule. The beam has EN 12390-5's proportions: depth d
 (`specimen.depth_mm`, default 50 mm), span l = 3 d, length 4 d, packed as a rectangle of 4 d x d
-with the study's particles. It rests on two rigid cylinders at x = +- l / 2 and is loaded by a
-third at mid-span moving down (radius d / 5 each; the contacts are the jaws' rigid-wall law).
+with the study's particles. It rests on two rigid cylinders at x = +- l / 2 and is loaded by
+rollers moving down (radius d / 5 each; the contacts are the jaws' rigid-wall law): one at
+mid-span (`loading.load_points` 1, EN 12390-5's centre-point loading, the default) or two at
+x = +- l / 6 (2, its two-point loading, the standard's reference method: a constant moment over
+the middle third).
 
 What a lab reads off it:
-- `flexural_strength_MPa`: f_cf = 3 F l / (2 t d^2) at the peak load F;
-- `peak_displacement_mm`: the roller's travel at the peak;
+- `flexural_strength_MPa`: f_cf = 3 F l / (2 t d^2) at the peak load F (centre-point), or
+  F l / (t d^2) (two-point; F the rollers' sum);
+- `peak_displacement_mm`: the rollers' travel at the peak;
 - `deflection_at_peak_mm`: the mid-span deflection on the beam's own bottom face (the discs
   there against those over the supports: the supports' and the roller's indentation left out);
 - `midspan_stiffness_kN_per_mm`: load over that deflection, fitted from 10 to 50 % of the peak;
@@ -36,10 +40,16 @@ TEMPLATE = "in.bending.j2"
 CURVE_COLUMNS = ("displacement_mm", "load_kN", "top_kN", "bottom_kN", "kinetic_J",
                  "deflection_mm")
 SPAN_OVER_DEPTH = 3.0         # EN 12390-5: span 3 d (of a beam 4 d long, declarations.py)
-ROLLER_OVER_DEPTH = 0.2       # the three cylinders' radius: d / 5 (10 mm on a 50 mm beam)
+ROLLER_OVER_DEPTH = 0.2       # every cylinder's radius: d / 5 (10 mm on a 50 mm beam)
+# per loading.load_points: the loading rollers' x over the span, and f_cf = FLEXURE_FACTOR F l /
+# (t d^2) (beam theory's extreme-fibre stress at mid-span)
+LOAD_X_OVER_SPAN = {1: (0.0,), 2: (-1 / 6, 1 / 6)}
+FLEXURE_FACTOR = {1: 1.5, 2: 1.0}
 # the roller's travel at the peak is about DEFLECTION_LAW * sigma_c / E_c * l^2 / d (beam
 # theory: f l^2 / (6 E d) at the flexural strength f; measured on decks/small-bending,
-# docs/model.md "Three-point bending"): it sets the loading rate and the run's length
+# docs/model.md "Three-point bending"): it sets the loading rate and the run's length. Two-point
+# loading keeps it: its rollers travel 10 / 9 as far at one f (5 f l^2 / (27 E d)), but its f
+# came 15 % lower on the C35 beam, within the law's measured spread (0.71-1.07)
 DEFLECTION_LAW = 0.22
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_DEPTH = 0.1
@@ -54,6 +64,10 @@ MIDDLE_THIRD_RATIO = 1 / 6    # ... within l / 6 of mid-span
 
 def depth_mm(study: Study) -> float:
     return study.specimen.height_mm
+
+
+def load_points(study: Study) -> int:
+    return study.loading.load_points or 1
 
 
 def span_m(packing: Packing) -> float:
@@ -89,11 +103,15 @@ def deck_context(study: Study, packing: Packing) -> dict:
         MAX_DISPLACEMENT_OVER_DEPTH * depth_mm(study))
     reach = max(0.1 * depth, max_mm * 1e-3 + 4 * r_max)
     margin = depth + 2 * radius
+    # the loading rollers, each a region, a wall fix and a force of its own (union regions of
+    # moving cylinders did not load the beam)
+    rollers = [{"name": "roller" + (str(k + 1) if k else ""), "x_m": f * span,
+                "y_m": _cylinder_touching(packing, f * span, radius, 1)}
+               for k, f in enumerate(LOAD_X_OVER_SPAN[load_points(study)])]
     return {
         **scene_context(study, packing, DECK_NAME),
         "width_m": width, "height_m": depth, "span_m": span, "half_span_m": 0.5 * span,
-        "roller_radius_m": radius,
-        "roller_y_m": _cylinder_touching(packing, 0.0, radius, 1),
+        "roller_radius_m": radius, "rollers": rollers,
         "support_left_y_m": _cylinder_touching(packing, -0.5 * span, radius, -1),
         "support_right_y_m": _cylinder_touching(packing, 0.5 * span, radius, -1),
         "reach_half_width_m": radius + 4 * r_max,
@@ -136,9 +154,10 @@ def midspan_stiffness_kN_per_mm(curve: np.ndarray, peak: int) -> float | None:
 
 def assess(curve: np.ndarray, start: tuple[float, float] | None, depth: float, span: float,
            status: str, quasi_static: bool | None, early_samples: int = EARLY_SAMPLES) -> dict:
-    """A valid three-point bending test: a maximum after the first samples, quasi-static
-    loading, and a crack that started on the tension face (in the bottom TENSION_FACE_RATIO of
-    the depth) in the middle third of the span. Lengths in mm, about the beam's centre."""
+    """A valid bending test: a maximum after the first samples, quasi-static loading, and a
+    crack that started on the tension face (in the bottom TENSION_FACE_RATIO of the depth) in
+    the middle third of the span (at two-point loading, between the rollers). Lengths in mm,
+    about the beam's centre."""
     out = {"valid": False, "invalid_reason": ""}
     if len(curve) < 2 or not np.all(np.isfinite(curve[:, :2])):
         out["invalid_reason"] = "no load curve"
@@ -180,8 +199,8 @@ def read_result(curve: np.ndarray, cracks: np.ndarray, study: Study, packing: Pa
     force_n = curve[peak, 1] * 1e3
     return {
         "peak_load_kN": float(curve[peak, 1]), "peak_displacement_mm": float(curve[peak, 0]),
-        "flexural_strength_MPa": float(3 * force_n * span
-                                       / (2 * packing.thickness_m * depth_m**2) / 1e6),
+        "flexural_strength_MPa": float(FLEXURE_FACTOR[load_points(study)] * force_n * span
+                                       / (packing.thickness_m * depth_m**2) / 1e6),
         "deflection_at_peak_mm": float(curve[peak, 5]),
         "midspan_stiffness_kN_per_mm": midspan_stiffness_kN_per_mm(curve, peak), **steady,
         "crack_start_x_mm": None if start is None else start[0],

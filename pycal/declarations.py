@@ -143,6 +143,10 @@ class Loading:
                                            "rectangle's two sides while the platens close; "
                                            "none: 0 (the compression test)", "MPa",
                                            nonnegative=True)
+    load_points: int | None = key(None, "bending: 1, centre-point loading (a roller at "
+                                  "mid-span), or 2, two-point loading (EN 12390-5's reference "
+                                  "method: rollers at the span's thirds); none: 1", "-",
+                                  integer=True, lo=1, hi=2)
 
 
 @dataclass(frozen=True)
@@ -267,6 +271,13 @@ class Calibration:
                                           "at this coarser half-width once every mean is within "
                                           "precision_percent of its target (0: no early stop)",
                                           "%", nonnegative=True, hi=100)
+    prediction_precision_percent: float = key(0.0, "> 0: each prediction's ensemble at the "
+                                              "estimate grows in batches of 4 until every "
+                                              "target quantity's 95 % half-width is within it "
+                                              "(predict.NAME.precision_percent sets one "
+                                              "prediction's; 0: precision_percent's; both 0: "
+                                              "its specimen.ensemble)", "%", nonnegative=True,
+                                              hi=100)
     verdict_percent: float = key(10.0, "a held-out check or prediction whose 95 % interval of "
                                  "the mean is wider than this (% of its target) is not known: "
                                  "it could not tell a miss of that size from a match", "%",
@@ -286,6 +297,11 @@ class Calibration:
                           "the crosshead's displacement at peak is met (needs target."
                           "displacement: platens and a compression test's youngs_modulus_GPa)",
                           "", choices=COMPLIANCE_MODES)
+
+
+# a prediction's own precision_percent: calibration.prediction_precision_percent's rules
+PREDICTION_PRECISION_RULES = next(f for f in fields(Calibration)
+                                  if f.name == "prediction_precision_percent").metadata["rules"]
 
 
 @dataclass(frozen=True)

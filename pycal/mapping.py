@@ -494,20 +494,27 @@ def biaxial_lattice(folder: Path, micro: Microparameters, columns=16, rows=33,
 
 
 def beam_midspan_stiffness(e_pa: float, nu: float, depth_m: float, span_m: float,
-                           thickness_m: float) -> float:
-    """Three-point bending's mid-span stiffness by beam theory with shear (Timoshenko):
-    F / delta = 1 / (l^3 / (48 E I) + l / (4 kappa G A)), I = t d^3 / 12, A = t d,
-    G = E / (2 (1 + nu)), kappa = 10 (1 + nu) / (12 + 11 nu) (a rectangle's)."""
+                           thickness_m: float, load_points: int = 1) -> float:
+    """A bending test's mid-span stiffness F / delta by beam theory with shear (Timoshenko),
+    F the whole load: I = t d^3 / 12, A = t d, G = E / (2 (1 + nu)), kappa = 10 (1 + nu) /
+    (12 + 11 nu) (a rectangle's).
+    - centre-point: 1 / (l^3 / (48 E I) + l / (4 kappa G A));
+    - two-point (F / 2 at l / 3 from each support): the mid-span deflection of two loads P at a,
+      P a (3 l^2 - 4 a^2) / (24 E I), plus the shear's P a / (kappa G A): 1 / (23 l^3 /
+      (1296 E I) + l / (6 kappa G A))."""
     inertia, area = thickness_m * depth_m**3 / 12, thickness_m * depth_m
     shear, kappa = e_pa / (2 * (1 + nu)), 10 * (1 + nu) / (12 + 11 * nu)
+    if load_points == 2:
+        return 1 / (23 * span_m**3 / (1296 * e_pa * inertia) + span_m / (6 * kappa * shear * area))
     return 1 / (span_m**3 / (48 * e_pa * inertia) + span_m / (4 * kappa * shear * area))
 
 
 def bending_lattice(folder: Path, micro: Microparameters, columns=39, rows=11,
-                    radius=1.0e-3, strain=1e-4) -> list[Check]:
+                    radius=1.0e-3, strain=1e-4, load_points: int = 1) -> list[Check]:
     """A triangular-lattice beam (4 d x d) in the bending scene, unbreakable bonds, at kn_ks 1
-    (the lattice's E = sqrt(3) E_c, nu = 0): the mid-span stiffness its reader gives (load over
-    the bottom face's deflection), against beam theory with shear at that E and nu."""
+    (the lattice's E = sqrt(3) E_c, nu = 0), loaded at `load_points` (1: mid-span, 2: the
+    span's thirds): the mid-span stiffness its reader gives (load over the bottom face's
+    deflection), against beam theory with shear at that E and nu."""
     micro = replace(micro, kn_ks=1.0, sigma_c=1e6, tau_c=1e6)
     packing = _lattice_packing(columns, rows, radius)
     steps, depth = 40000, packing.height_m
@@ -519,12 +526,14 @@ def bending_lattice(folder: Path, micro: Microparameters, columns=39, rows=11,
     study = replace(_rectangle_study("bending", packing, micro, travel / (steps * dt),
                                      travel * 1e3),
                     numerics=replace(Numerics(), local_damping=0.3, output_every=200))
+    study = replace(study, loading=replace(study.loading, load_points=load_points))
     curve = _run_scene(folder, study, packing, bending)
     measured = bending.midspan_stiffness_kN_per_mm(curve, len(curve) - 1)
     e_ratio, nu = lattice_elastic(1.0)
-    expected = beam_midspan_stiffness(e_ratio * micro.E_c * 1e9, nu, depth, span, THICKNESS_M)
-    return [Check("bending lattice, kn_ks 1: mid-span stiffness, beam theory with shear",
-                  measured, expected * 1e-6, "kN/mm")]
+    expected = beam_midspan_stiffness(e_ratio * micro.E_c * 1e9, nu, depth, span, THICKNESS_M,
+                                      load_points)
+    return [Check(f"bending lattice, kn_ks 1, {load_points}-point loading: mid-span stiffness, "
+                  "beam theory with shear", measured, expected * 1e-6, "kN/mm")]
 
 
 def tension_chains(folder: Path, micro: Microparameters, discs=8, radius=1.0e-3) -> list[Check]:

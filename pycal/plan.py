@@ -27,7 +27,7 @@ from . import joint
 from .compliance import check_fit
 from .jump import MAX_RUNS
 from .lab import BATCH_PACKINGS
-from .predict import SLOPE_PACKINGS
+from .predict import SLOPE_PACKINGS, prediction_precision
 from .study import Study
 from .sweep import DESIGN_OFFSETS, design
 
@@ -90,7 +90,7 @@ def stages(study: Study) -> list[Stage]:
             n = test.specimen.ensemble
             slopes = 2 * len(free) * min(SLOPE_PACKINGS, n)
             few[name] = n + slopes
-            most[name] = (max(n, cal.max_packings) if cal.precision_percent else n) + slopes
+            most[name] = (max(n, cal.max_packings) if prediction_precision(test) else n) + slopes
         out.append(Stage("predictions", few, most, "each at the estimate, and its slopes"))
     return out
 

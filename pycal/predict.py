@@ -17,9 +17,10 @@ Each predicted quantity gets
 - a parameter the calibration does not pin has no covariance: the prediction's change over one
   of its steps is carried as a part of its own, and the parameter named;
 - the slopes' own noise (their packings' own slopes scatter): se(g_p)^2 C_pp;
-- with calibration.precision_percent, the ensemble at the estimate grows by BATCH_PACKINGS
-  packings until each target quantity's 95 % half-width is within it (`_imprecise`), as the
-  held-out check does; without it, the prediction's own specimen.ensemble;
+- with calibration.prediction_precision_percent (or, unset, precision_percent), the ensemble
+  at the estimate grows by BATCH_PACKINGS packings until each target quantity's 95 %
+  half-width is within it (`_imprecise`), as the held-out check does; without either, the
+  prediction's own specimen.ensemble;
 - a 95 % interval of the mean, mean +- t q95 sqrt(sum of the parts) (Student's t on their Welch
   degrees of freedom), and the verdict (verdict.py) on the distance from the target with the
   target's own se added: not known when the interval is wider than
@@ -165,17 +166,24 @@ def run_predictions(study: Study, store, summary: dict, *, workers=None, schedul
     return out
 
 
-def _imprecise(study: Study, test: Study, centre: dict) -> bool:
-    """With calibration.precision_percent, whether a prediction's ensemble at the estimate
-    needs another batch: some target quantity's 95 % half-width (1.96 se / mean, the
-    precision rule's count, judge.half_width_percent) is wider than the precision, and fewer than
+def prediction_precision(test: Study) -> float:
+    """The precision a prediction (`test`, a prediction's study) is measured to, %: its own
+    precision_percent (carried as its calibration's prediction_precision_percent), else the
+    calibration's precision_percent; 0: none, its own ensemble."""
+    cal = test.calibration
+    return cal.prediction_precision_percent or cal.precision_percent
+
+
+def _imprecise(test: Study, centre: dict) -> bool:
+    """With a `prediction_precision`, whether a prediction's ensemble at the estimate needs
+    another batch: some target quantity's 95 % half-width (1.96 se / mean, the precision
+    rule's count, judge.half_width_percent) is wider than the precision, and fewer than
     calibration.max_packings packings are in (a run that failed stops it)."""
-    cal = study.calibration
-    if not cal.precision_percent or centre.get("status") != "ok" or len(
-            centre.get("seeds") or []) >= cal.max_packings:
+    precision = prediction_precision(test)
+    if not precision or centre.get("status") != "ok" or len(
+            centre.get("seeds") or []) >= test.calibration.max_packings:
         return False
-    return any(half_width_percent(centre, q) > cal.precision_percent
-               for q in test.target.values())
+    return any(half_width_percent(centre, q) > precision for q in test.target.values())
 
 
 def _measure_to_precision(study: Study, store, studies: list, results: list, points: int,
@@ -185,7 +193,7 @@ def _measure_to_precision(study: Study, store, studies: list, results: list, poi
     `results`. The slopes keep their SLOPE_PACKINGS packings."""
     while True:
         grow = [i for i, (_, test, _) in enumerate(study.predictions)
-                if _imprecise(study, test, results[i * points])]
+                if _imprecise(test, results[i * points])]
         if not grow:
             return
         more = run_ensembles(

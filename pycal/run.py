@@ -64,8 +64,9 @@ def run_state(study: Study) -> dict:
         numerics.pop(key)
     loading = asdict(study.loading)
     loading.pop("machine_compliance_mm_per_kN")     # applied when a run is read, not run
-    if loading["grip_length_mm"] is None:           # not a tension test's: keys stay as they were
-        loading.pop("grip_length_mm")
+    for name in ("grip_length_mm", "load_points"):   # unset: keys stay as they were
+        if loading[name] is None:
+            loading.pop(name)
     return {"scene": study.scene, "scene_constants": scene_of(study).constants,
             "specimen": specimen_hash(study.specimen),
             "density_kg_m3": study.specimen.density_kg_m3,

@@ -101,8 +101,8 @@ BENDING = Scene(
     quantities=("peak_load_kN", "peak_displacement_mm", "flexural_strength_MPa",
                 "deflection_at_peak_mm", "midspan_stiffness_kN_per_mm", "coordination"),
     constants={k: getattr(bending, k) for k in (
-        "SPAN_OVER_DEPTH", "ROLLER_OVER_DEPTH", "DEFLECTION_LAW",
-        "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_DEPTH",
+        "SPAN_OVER_DEPTH", "ROLLER_OVER_DEPTH", "LOAD_X_OVER_SPAN", "FLEXURE_FACTOR",
+        "DEFLECTION_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_DEPTH",
         "GAUGE_HALF_WIDTH_OVER_RMAX", "FACE_DEPTH_OVER_RMAX")},
     templates=(bending.TEMPLATE, *SHARED_TEMPLATES), peak_text=bending.peak_text,
     ensemble_text=bending.ensemble_text,

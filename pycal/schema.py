@@ -18,6 +18,7 @@ from .declarations import (
     NAME_PATTERN,
     PARAMETER_DEFAULTS,
     PARAMETERS,
+    PREDICTION_PRECISION_RULES,
     REQUIRED_TARGETS,
     SCENE_KEYS,
     SCENES,
@@ -175,9 +176,12 @@ def _prediction(test: dict) -> dict:
         "type": "string", "minLength": 1, "description": "where the target comes from"}},
         "required": [*t.get("required", []), "source"]}
         for t in test["properties"]["target"]["anyOf"]]
+    precision = _number_schema(PREDICTION_PRECISION_RULES, nullable=False)
     return {**test, "properties": {**test["properties"], "target": {
         "anyOf": targets, "description": "what the prediction is compared with, and its "
-                                         "source"}}}
+                                         "source"},
+        "precision_percent": {**precision, "description": "this prediction's own calibration."
+                              "prediction_precision_percent"}}}
 
 
 def _bounds(prop: dict) -> str:

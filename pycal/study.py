@@ -28,6 +28,7 @@ from .declarations import (
     PARAMETER_RULES,
     PARAMETER_UNITS,
     PARAMETERS,
+    PREDICTION_PRECISION_RULES,
     QUIET_PARAMETERS,
     RECTANGLE_FAST_FACTOR,
     REQUIRED_TARGETS,
@@ -150,6 +151,8 @@ def _scene_specimen(file, scene, specimen: Specimen, loading: Loading, raw_loadi
                          "its sides")
     if not keys.beam and specimen.depth_mm is not None:
         raise StudyError(file, "specimen.depth_mm", "only the bending scene's beam has a depth")
+    if not keys.beam and loading.load_points is not None:
+        raise StudyError(file, "loading.load_points", "only the bending scene has rollers")
     if keys.splitting:
         return specimen, loading
     if keys.beam:
@@ -345,6 +348,8 @@ def load_study(path: str | Path, overrides: list[str] | None = None) -> Study:
 
 
 _TEST_KEYS = ("scene", "specimen", "loading", "target")   # a test's own; the rest is shared
+# ... and a prediction's: its own calibration.prediction_precision_percent
+_PREDICTION_KEYS = (*_TEST_KEYS, "precision_percent")
 
 
 def _test(path: Path, raw: dict) -> dict:
@@ -376,9 +381,9 @@ def _test(path: Path, raw: dict) -> dict:
             "target": _target(path, raw.get("target"), path.parent, scene)}
 
 
-def _named_sections(path: Path, section: str, raw, what: str):
+def _named_sections(path: Path, section: str, raw, what: str, keys=_TEST_KEYS):
     """`tests:` or `predict:`: each (name, its faults' key prefix, its mapping), the name and
-    the keys checked (a test and a prediction hold the same keys)."""
+    the keys checked (`keys`: a test's, or a prediction's)."""
     raw = _mapping(path, section, raw)
     if not raw:
         raise StudyError(path, section, f"names no {what}; give NAME: {{scene, specimen, "
@@ -390,8 +395,8 @@ def _named_sections(path: Path, section: str, raw, what: str):
                                           "letters, digits, '_', '.', '-'")
         test = _mapping(path, where, test)
         for key in test:
-            if key not in _TEST_KEYS:
-                raise StudyError(path, f"{where}.{key}", unknown("key", key, _TEST_KEYS)
+            if key not in keys:
+                raise StudyError(path, f"{where}.{key}", unknown("key", key, keys)
                                  + f" (a {what} holds these; the rest is shared)")
         yield name, where, dict(test)
 
@@ -417,11 +422,13 @@ def _tests(path: Path, raw) -> dict:
 
 
 def _predictions(path: Path, raw, fitted: set) -> dict:
-    """`predict:`: name -> (its scene, specimen, loading and target, the target's source),
-    faults keyed predict.NAME.KEY. A prediction is never fitted: its name may not be a fitted
-    test's, and its target says where it comes from (`target.source`)."""
+    """`predict:`: name -> (its scene, specimen, loading and target, the target's source, its
+    precision_percent or None), faults keyed predict.NAME.KEY. A prediction is never fitted:
+    its name may not be a fitted test's, and its target says where it comes from
+    (`target.source`)."""
     out = {}
-    for name, where, test in _named_sections(path, "predict", raw, "prediction"):
+    for name, where, test in _named_sections(path, "predict", raw, "prediction",
+                                             _PREDICTION_KEYS):
         if name in fitted:
             raise StudyError(path, where, "shares its name with a fitted test: a prediction is "
                                           "a test the calibration never sees; rename it")
@@ -430,7 +437,11 @@ def _predictions(path: Path, raw, fitted: set) -> dict:
         if not isinstance(source, str) or not source.strip():
             raise StudyError(path, f"{where}.target.source", "missing: say where the target "
                              "comes from (a code's relation, a lab's report)")
-        out[name] = (_keyed(where, {**test, "target": target}, path), source.strip())
+        precision = test.pop("precision_percent", None)
+        if precision is not None:
+            precision = _number(path, f"{where}.precision_percent", precision,
+                                **PREDICTION_PRECISION_RULES)
+        out[name] = (_keyed(where, {**test, "target": target}, path), source.strip(), precision)
     return out
 
 
@@ -511,7 +522,11 @@ def _validate(path: Path, raw: dict, file_raw: dict) -> Study:
     predicted = (_predictions(path, raw["predict"], set(tests)) if "predict" in raw else {})
     # each test is a study of its own (the shared sections with its scene, specimen, loading
     # and target), named STUDY.TEST; the study itself carries the first test's
+    # a prediction with a precision_percent of its own carries it as its calibration's
+    # prediction_precision_percent
     return replace(study, tests=tuple((t, replace(study, name=f"{name}.{t}", **parts))
                                       for t, parts in tests.items()),
-                   predictions=tuple((t, replace(study, name=f"{name}.{t}", **parts), source)
-                                     for t, (parts, source) in predicted.items()))
+                   predictions=tuple((t, replace(
+                       study, name=f"{name}.{t}", **parts, calibration=calibration if p is None
+                       else replace(calibration, prediction_precision_percent=p)), source)
+                       for t, (parts, source, p) in predicted.items()))

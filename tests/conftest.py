@@ -49,6 +49,21 @@ def write_study(tmp_path: Path, raw: dict, folder: str = "study") -> Path:
     return path
 
 
+# a small compression rectangle's study, the base of the one-key refusals below
+SMALL_RECTANGLE = {"name": "x", "scene": "compression",
+                   "specimen": {"width_mm": 20, "height_mm": 40},
+                   "initial": {"E_c": 9, "kn_ks": 1, "mu": 1, "sigma_c": 30, "tau_c": 45}}
+
+
+def refusal(tmp_path: Path, raw: dict, folder: str = "study") -> tuple[Path, str]:
+    """`pycal run` on `raw` written as a study: its path and the one line it was refused with
+    (exit 2)."""
+    path = write_study(tmp_path, raw, folder)
+    out = pycal("run", path)
+    assert out.returncode == 2, out.stdout + out.stderr
+    return path, out.stderr.strip()
+
+
 @pytest.fixture(scope="session", autouse=True)
 def shared_packings(tmp_path_factory) -> Path:
     """One packing folder (PYCAL_PACKINGS) for the session's two xdist workers and every store

@@ -1,5 +1,6 @@
-"""The three-point bending scene: an EN 12390-5 beam of bonded discs on two rigid rollers,
-loaded at mid-span by a third, run with the real LAMMPS.
+"""The bending scene: an EN 12390-5 beam of bonded discs on two rigid rollers, loaded at
+mid-span by a third (centre-point) or at the span's thirds by two (two-point), run with the
+real LAMMPS.
 
 Every figure is checked against one derived apart from the code that reports it: the curve,
 the crack map and the packing recomputed by hand, beam theory with shear for a lattice beam,
@@ -10,6 +11,8 @@ from __future__ import annotations
 
 import math
 import subprocess
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +23,7 @@ from pycal.run import run_study
 from pycal.specimen import load_packing
 from pycal.study import Microparameters, load_study
 
-from .conftest import ROOT, pycal
+from .conftest import ROOT, SMALL_RECTANGLE, pycal, refusal
 
 SMALL_BENDING = ROOT / "decks" / "small-bending" / "study.yaml"
 MICRO = Microparameters(E_c=9.0, kn_ks=1.0, mu=0.5, sigma_c=30.0, tau_c=45.0)
@@ -111,20 +114,65 @@ def test_beam_theory_with_shear_is_the_textbook_s():
     assert k == pytest.approx(1 / 1.71e-7, rel=1e-12)
 
 
+def test_two_point_beam_theory_with_shear_is_the_textbook_s():
+    # the same beam under F / 2 at l / 3 from each support: 23 l^3 / (1296 E I) = 0.621 / 5.4e6
+    # = 1.15e-7, l / (6 kappa G A) = 0.3 / 1.25e7 = 2.4e-8 m/N
+    k = mapping.beam_midspan_stiffness(1e9, 0.0, 0.1, 0.3, 0.05, load_points=2)
+    assert k == pytest.approx(1 / 1.39e-7, rel=1e-12)
+
+
 @pytest.mark.slow
-def test_a_lattice_beam_s_mid_span_stiffness_approaches_beam_theory_as_it_is_refined(tmp_path):
+@pytest.mark.parametrize("load_points, coarse_gap, finer_gap", [(1, -0.205, -0.098),
+                                                                (2, -0.240, -0.099)])
+def test_a_lattice_beam_s_mid_span_stiffness_approaches_beam_theory_as_it_is_refined(
+        tmp_path, load_points, coarse_gap, finer_gap):
     """A 4 d x d triangular lattice at kn_ks 1 (E = sqrt(3) E_c, nu = 0) on the scene's free
-    rollers: load over the bottom face's deflection against Timoshenko's beam. Measured: 7 rows
-    of discs (d = 12.4 r) -20.5 %, 11 rows (19.3 r) -9.8 %, 15 rows (27.8 r) -4.1 %: the gap
-    falls about as (r / d)^2 (3150-3650 (r / d)^2 %), the coarse lattice's point loads and
-    discrete rows making it softer, so the scene reads the continuum's stiffness in the limit."""
-    coarse = mapping.bending_lattice(tmp_path / "coarse", MICRO, columns=25, rows=7)[0]
-    finer = mapping.bending_lattice(tmp_path / "finer", MICRO, columns=39, rows=11)[0]
+    rollers: load over the bottom face's deflection against Timoshenko's beam. Measured at
+    centre-point loading: 7 rows of discs (d = 12.4 r) -20.5 %, 11 rows (19.3 r) -9.8 %,
+    15 rows (27.8 r) -4.1 %: the gap falls about as (r / d)^2 (3150-3650 (r / d)^2 %), the
+    coarse lattice's point loads and discrete rows making it softer, so the scene reads the
+    continuum's stiffness in the limit. Two-point loading: -24.0 % and -9.9 %."""
+    coarse = mapping.bending_lattice(tmp_path / "coarse", MICRO, columns=25, rows=7,
+                                     load_points=load_points)[0]
+    finer = mapping.bending_lattice(tmp_path / "finer", MICRO, columns=39, rows=11,
+                                    load_points=load_points)[0]
     assert coarse.measured < finer.measured < coarse.expected, (coarse, finer)
     # within a point of each measured gap: the runs are deterministic, the point is room for
     # another machine's round-off, and a gap that did not shrink with refinement fails
-    assert abs(coarse.measured / coarse.expected - 1 + 0.205) < 0.01, coarse
-    assert abs(finer.measured / finer.expected - 1 + 0.098) < 0.01, finer
+    assert abs(coarse.measured / coarse.expected - 1 - coarse_gap) < 0.01, coarse
+    assert abs(finer.measured / finer.expected - 1 - finer_gap) < 0.01, finer
+
+
+def test_two_point_loading_reads_f_l_over_t_d_squared_off_both_rollers(study, store):
+    """EN 12390-5's two-point loading: two rollers at the span's thirds, f_cf = F l / (t d^2)
+    with F their sum (the supports carry the same before the peak)."""
+    two = replace(study, loading=replace(study.loading, load_points=2))
+    result = run_study(two, store)
+    assert result["status"] == "ok", result["reason"]
+    deck = (Path(result["run_dir"]) / "in.bending").read_text()
+    span_m = 3 * result["depth_mm"] * 1e-3
+    # the moving cylinders' centres, as the deck gives them (12 digits)
+    rollers_x = [float(line.split()[4]) for line in deck.splitlines()
+                 if line.startswith("region") and " cylinder z " in line and " move " in line]
+    assert rollers_x == pytest.approx([-span_m / 6, span_m / 6], rel=1e-11)
+    curve = _columns(result["run_dir"], "curve.csv")
+    peak = int(np.argmax(curve[:, 1]))
+    t_m, d_m = study.specimen.thickness_mm * 1e-3, result["depth_mm"] * 1e-3
+    assert result["flexural_strength_MPa"] == pytest.approx(
+        curve[peak, 1] * 1e3 * span_m / (t_m * d_m**2) / 1e6, rel=1e-7)
+    # both rollers push: their sum and the supports' agree just before the peak (measured
+    # 2.1 % of the peak there; the rise rings by up to 6.5 %, the peak sample itself by 5.6 %
+    # as the first bonds break; one roller's force alone would read half the supports')
+    assert abs(curve[peak - 1, 2] - curve[peak - 1, 3]) < 0.03 * curve[peak, 1]
+
+
+def test_load_points_belong_to_the_bending_scene(tmp_path):
+    path, line = refusal(tmp_path, {**SMALL_RECTANGLE, "loading": {"load_points": 2}})
+    assert line == f"pycal: {path}: loading.load_points: only the bending scene has rollers"
+    path, line = refusal(tmp_path, {**SMALL_RECTANGLE, "scene": "bending",
+                                    "specimen": {"depth_mm": 20}, "loading": {"load_points": 3}},
+                         "three")
+    assert line == f"pycal: {path}: loading.load_points: must be at most 2, got 3"
 
 
 # ---- the validity rule, on constructed input ------------------------------------------------

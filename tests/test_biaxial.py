@@ -20,7 +20,7 @@ from pycal.run import run_study
 from pycal.specimen import Packing, load_packing
 from pycal.study import Microparameters, load_study
 
-from .conftest import ROOT, pycal, write_study
+from .conftest import ROOT, SMALL_RECTANGLE, refusal
 
 SMALL_BIAXIAL = ROOT / "decks" / "small-biaxial" / "study.yaml"
 SMALL_COMPRESSION = ROOT / "decks" / "small-compression" / "study.yaml"
@@ -132,12 +132,6 @@ def test_a_test_that_did_not_hold_its_lateral_stress_is_not_valid():
 
 
 def test_a_lateral_stress_belongs_to_the_biaxial_scene(tmp_path):
-    raw = {"name": "x", "scene": "compression",
-           "specimen": {"width_mm": 20, "height_mm": 40},
-           "loading": {"lateral_stress_MPa": 5},
-           "initial": {"E_c": 9, "kn_ks": 1, "mu": 1, "sigma_c": 30, "tau_c": 45}}
-    path = write_study(tmp_path, raw)
-    out = pycal("run", path)
-    assert out.returncode == 2
-    assert out.stderr.strip() == (f"pycal: {path}: loading.lateral_stress_MPa: only the biaxial "
-                                  "scene presses its sides")
+    path, line = refusal(tmp_path, {**SMALL_RECTANGLE, "loading": {"lateral_stress_MPa": 5}})
+    assert line == (f"pycal: {path}: loading.lateral_stress_MPa: only the biaxial scene presses "
+                    "its sides")

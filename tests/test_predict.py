@@ -43,7 +43,24 @@ BAD = {
     "a target without its source": (lambda p: p["target"].pop("source"),
                                     "predict.tension.target.source"),
     "an unknown key": (lambda p: p.update(steps={"E_c": 1.0}), "predict.tension.steps"),
+    "a negative precision": (lambda p: p.update(precision_percent=-5),
+                             "predict.tension.precision_percent"),
+    "a precision over 100 %": (lambda p: p.update(precision_percent=150),
+                               "predict.tension.precision_percent"),
 }
+
+
+def test_a_prediction_s_own_precision_is_its_calibration_s_prediction_precision(tmp_path):
+    """predict.NAME.precision_percent sets that prediction's alone; the other keeps the
+    calibration's."""
+    raw = {**QUICK, "calibration": {**QUICK.get("calibration", {}),
+                                    "prediction_precision_percent": 8.0},
+           "predict": {"tension": {**PREDICTION, "precision_percent": 12},
+                       "other": PREDICTION}}
+    study = load_study(_write(tmp_path, raw))
+    precision = {n: t.calibration.prediction_precision_percent for n, t, _ in study.predictions}
+    assert precision == {"tension": 12.0, "other": 8.0}
+    assert study.calibration.prediction_precision_percent == 8.0
 
 
 @pytest.mark.parametrize("case", list(BAD), ids=list(BAD))
@@ -166,3 +183,34 @@ def test_a_prediction_s_curves_are_in_its_strength_s_units_against_its_scene_s_r
     prediction["members"] = prediction["members"][1:]
     assert not plot_prediction("flexure", prediction, tmp_path / "q.png")
     assert not (tmp_path / "q.png").exists()
+
+
+def test_a_prediction_grows_to_its_own_precision_or_the_calibration_s():
+    """The stop rule on a constructed ensemble: 5 packings of mean 4.0 and se 0.1, a 95 %
+    half-width of 1.959964 x 0.1 / 4 = 4.90 %. It needs another batch at a precision of 4.8 %
+    and none at 5.0 %, set as calibration.prediction_precision_percent or, that unset, as
+    precision_percent; neither set, or max_packings already in, it runs no more."""
+    from dataclasses import replace
+
+    from pycal.declarations import Target
+    from pycal.predict import _imprecise
+    from pycal.study import load_study
+
+    from .conftest import ROOT
+
+    study = replace(load_study(ROOT / "decks" / "small-tension" / "study.yaml"),
+                    target=Target(quantities=(("tensile_strength_MPa", 3.12, 0.0),)))
+    centre = {"status": "ok", "seeds": [1, 2, 3, 4, 5], "tensile_strength_MPa": 4.0,
+              "tensile_strength_se_MPa": 0.1}
+
+    def grows(**cal) -> bool:
+        s = replace(study, calibration=replace(study.calibration, **cal))
+        return _imprecise(s, centre)
+
+    assert grows(prediction_precision_percent=4.8)
+    assert not grows(prediction_precision_percent=5.0)
+    assert grows(precision_percent=4.8) and not grows(precision_percent=5.0)
+    # its own precision wins over the calibration's
+    assert not grows(precision_percent=4.8, prediction_precision_percent=5.0)
+    assert not grows()
+    assert not grows(prediction_precision_percent=4.8, max_packings=5)

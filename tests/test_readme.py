@@ -212,10 +212,22 @@ def test_the_readme_s_tension_predictions_are_the_tutorial_s_runs_rounded():
     shown = re.findall(r"predicts direct\s+tension at (\d+\.\d+) \+- (\d+\.\d+) MPa",
                        (ROOT / "README.md").read_text())
     printed = []
-    for command in ("/usr/bin/time -p pycal calibrate decks/c35-joint --workers 2",
+    for command in ("pycal calibrate decks/c35-joint --workers 2",
                     "pycal calibrate decks/c35-weakest --workers 2"):
         line = next(x for x in _run_block(TUTORIAL, command).splitlines()
                     if x.startswith("predicted direct_tension"))
         mean, se = re.search(r"\): (\d+\.\d+) \+- (\d+\.\d+);", line).groups()
         printed.append((f"{float(mean):.2f}", f"{float(se):.2f}"))
     assert shown == printed
+
+
+def test_the_readme_s_beam_prediction_is_the_tutorial_s_run_rounded():
+    """The README's c35-joint beam (its mean, its error and its count of beams) is the line the
+    tutorial's run printed."""
+    shown = re.search(r"a 50 mm beam's flexural strength at (\d+\.\d+) MPa,\s+(\d+\.\d+) % "
+                      r"above.*?here (\d+) of them", (ROOT / "README.md").read_text(), re.S)
+    line = next(x for x in _run_block(TUTORIAL, "pycal calibrate decks/c35-joint --workers 2")
+                .splitlines() if x.startswith("predicted flexure"))
+    count, mean, error = re.search(r"\(bending, (\d+)-packing mean.*?\): (\d+\.\d+) \+-.*"
+                                   r"error \+(\d+\.\d+) %", line).groups()
+    assert shown.groups() == (f"{float(mean):.2f}", error, count)

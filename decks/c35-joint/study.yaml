@@ -127,9 +127,13 @@ predict:
       porosity: 0.16
       density_kg_m3: 2400
       seed: 1
-      ensemble: 4              # about 27 s a run: 9 state points x 4 packings
+      ensemble: 4
     loading:
       drop_fraction: 0.3
+    # a beam's peak is its first bond's break and scatters by 16-20 % a packing (docs/model.md
+    # "The weakest link"): 4 beams gave a 95 % interval of +-21 %, too wide to judge a 21 % miss.
+    # Its ensemble grows by 4 packings until the mean's 95 % half-width is within 10 %
+    precision_percent: 10
     target:
       flexural_strength_MPa: 4.84    # max{(1.6 - h / 1000) f_ctm; f_ctm}, h = 50 mm
       source: "EN 1992-1-1 3.1.8 (3.23): (1.6 - 0.05) x 3.12"
