@@ -17,10 +17,11 @@ Each predicted quantity gets
 - a parameter the calibration does not pin has no covariance: the prediction's change over one
   of its steps is carried as a part of its own, and the parameter named;
 - the slopes' own noise (their packings' own slopes scatter): se(g_p)^2 C_pp;
-- with calibration.prediction_precision_percent (or, unset, precision_percent), the ensemble
-  at the estimate grows by BATCH_PACKINGS packings until each target quantity's 95 %
-  half-width is within it (`_imprecise`), as the held-out check does; without either, the
-  prediction's own specimen.ensemble;
+- with a precision (`prediction_precision`: the prediction's own precision_percent, else
+  calibration.prediction_precision_percent, else precision_percent), the ensemble at the
+  estimate grows by BATCH_PACKINGS packings until each target quantity's 95 % half-width is
+  within it (`_imprecise`), as the held-out check does; without one, the prediction's own
+  specimen.ensemble;
 - a 95 % interval of the mean, mean +- t q95 sqrt(sum of the parts) (Student's t on their Welch
   degrees of freedom), and the verdict (verdict.py) on the distance from the target with the
   target's own se added: not known when the interval is wider than
