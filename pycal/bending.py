@@ -45,11 +45,16 @@ ROLLER_OVER_DEPTH = 0.2       # every cylinder's radius: d / 5 (10 mm on a 50 mm
 # (t d^2) (beam theory's extreme-fibre stress at mid-span)
 LOAD_X_OVER_SPAN = {1: (0.0,), 2: (-1 / 6, 1 / 6)}
 FLEXURE_FACTOR = {1: 1.5, 2: 1.0}
+# at two points the stop rule's drop counts only past this share of the expected travel: on
+# the C35 beam's third packing the two rollers' first touch rang the beam (the rollers lost
+# contact at samples 5-7) and its load fell 30 % below that touch's peak at 8 % of the
+# expected travel, which stopped the run as a blow-up; its peak comes at 0.7-1.1 of it
+TWO_POINT_DROP_AFTER_EXPECTED = 0.25
 # the roller's travel at the peak is about DEFLECTION_LAW * sigma_c / E_c * l^2 / d (beam
 # theory: f l^2 / (6 E d) at the flexural strength f; measured on decks/small-bending,
 # docs/model.md "Three-point bending"): it sets the loading rate and the run's length. Two-point
 # loading keeps it: its rollers travel 10 / 9 as far at one f (5 f l^2 / (27 E d)), but its f
-# came 15 % lower on the C35 beam, within the law's measured spread (0.71-1.07)
+# came 17 % lower on the C35 beam, within the law's measured spread (0.71-1.07)
 DEFLECTION_LAW = 0.22
 MAX_DISPLACEMENT_OVER_EXPECTED = 10.0
 MAX_DISPLACEMENT_OVER_DEPTH = 0.1
@@ -122,6 +127,7 @@ def deck_context(study: Study, packing: Packing) -> dict:
         "box_lo_m": -(0.5 * width + margin), "box_hi_m": 0.5 * width + margin,
         "box_y_lo_m": -(0.5 * depth + margin), "box_y_hi_m": 0.5 * depth + margin,
         "deflection_law": DEFLECTION_LAW, "max_over_expected": MAX_DISPLACEMENT_OVER_EXPECTED,
+        "drop_after_expected": TWO_POINT_DROP_AFTER_EXPECTED,
         "max_over_depth": MAX_DISPLACEMENT_OVER_DEPTH,
     }
 

@@ -102,6 +102,7 @@ BENDING = Scene(
                 "deflection_at_peak_mm", "midspan_stiffness_kN_per_mm", "coordination"),
     constants={k: getattr(bending, k) for k in (
         "SPAN_OVER_DEPTH", "ROLLER_OVER_DEPTH", "LOAD_X_OVER_SPAN", "FLEXURE_FACTOR",
+        "TWO_POINT_DROP_AFTER_EXPECTED",
         "DEFLECTION_LAW", "MAX_DISPLACEMENT_OVER_EXPECTED", "MAX_DISPLACEMENT_OVER_DEPTH",
         "GAUGE_HALF_WIDTH_OVER_RMAX", "FACE_DEPTH_OVER_RMAX")},
     templates=(bending.TEMPLATE, *SHARED_TEMPLATES), peak_text=bending.peak_text,

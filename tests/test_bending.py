@@ -166,6 +166,30 @@ def test_two_point_loading_reads_f_l_over_t_d_squared_off_both_rollers(study, st
     assert abs(curve[peak - 1, 2] - curve[peak - 1, 3]) < 0.03 * curve[peak, 1]
 
 
+@pytest.mark.slow
+def test_a_beam_rung_by_its_two_rollers_first_touch_is_still_a_test(store):
+    """The C35 beam's third packing at c35-joint's estimate: its two rollers' first touch rang
+    it (the rollers' load was 0 at samples 5-7) and its load fell 30 % below that touch's
+    0.26 kN peak by sample 15, at 8 % of the expected travel, which stopped the run and read
+    as a blow-up. With the drop counted from a quarter of the expected travel on, the run
+    loads on to its peak at the expected travel (measured: 3.08 kN, 12 times the touch's
+    0.26 kN, at 1.00 of the expected travel; a valid test of 3.69 MPa)."""
+    joint = load_study(ROOT / "decks" / "c35-joint" / "study.yaml")
+    beam = {name: test for name, test, _ in joint.predictions}["flexure"]
+    third = replace(beam, specimen=replace(beam.specimen, seed=3),
+                    loading=replace(beam.loading, load_points=2)).with_microparameters(
+        E_c=40.41, kn_ks=2.125, mu=1.24, sigma_c=8.122, tau_c=56.7, beta=0.1)
+    result = run_study(third, store)
+    assert result["status"] == "ok", result["reason"]
+    curve = _columns(result["run_dir"], "curve.csv")
+    expected_mm = bending.expected_peak_mm(third)
+    touch = curve[curve[:, 0] < 0.1 * expected_mm]
+    peak = int(np.argmax(curve[:, 1]))
+    # the touch rings (its rollers lose contact), and the peak comes past the rule's quarter
+    assert touch[:, 2].min() == 0.0
+    assert curve[peak, 0] > 0.25 * expected_mm and curve[peak, 1] > 4 * touch[:, 1].max()
+
+
 def test_load_points_belong_to_the_bending_scene(tmp_path):
     path, line = refusal(tmp_path, {**SMALL_RECTANGLE, "loading": {"load_points": 2}})
     assert line == f"pycal: {path}: loading.load_points: only the bending scene has rollers"
