@@ -16,13 +16,14 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import scatter_map  # benchmarks/, beside this script
 
 from pycal.ensemble import run_ensembles
 from pycal.store import Store
 from pycal.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
-POINT = {"E_c": 40.41, "kn_ks": 2.125, "mu": 1.24, "sigma_c": 8.122, "tau_c": 56.7, "beta": 0.1}
+POINT = {**scatter_map.POINT, "beta": 0.1}    # c35-joint's documented estimate
 ROWS = ((1, 0.0), (2, 0.0), (1, 0.25), (2, 0.25))     # (load points, strength scatter)
 
 

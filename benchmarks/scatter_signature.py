@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scatter_map  # benchmarks/, beside this script
 
 from pycal.ensemble import run_ensembles
 from pycal.store import Store
@@ -24,8 +25,7 @@ from pycal.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 # c35-joint's documented estimate (benchmarks/scatter_map.py's POINT), beta fixed at 0.1
-POINT = {"E_c": 40.41, "kn_ks": 2.125, "mu": 1.24, "sigma_c": 8.122, "tau_c": 56.7, "beta": 0.1,
-         "strength_scatter": 0.0}
+POINT = {**scatter_map.POINT, "beta": 0.1, "strength_scatter": 0.0}
 ROWS = (("none", {}), ("scatter 0.25 (m 4)", {"strength_scatter": 0.25}),
         ("scatter 0.5 (m 2)", {"strength_scatter": 0.5}),
         ("tau_c x 1.3", {"tau_c": POINT["tau_c"] * 1.3}),
